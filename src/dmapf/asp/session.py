@@ -1,0 +1,124 @@
+"""What the online loop asks of a solving backend: one long-lived clingo session per online run.
+
+Two backends implement :class:`Session`, one per encoding: ``fast`` (:mod:`dmapf.asp.fast`) and
+``paper`` (:mod:`dmapf.asp.paper`, the paper's appendix listing). Both keep one
+``clingo.Control`` for the whole run: the initial MAPF solve and every D-MAPF stage after it.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from enum import Enum
+from typing import Protocol
+
+from dmapf.model import Agent, AgentId, Instance, Plan, Vertex
+
+
+class Status(str, Enum):
+    OK = "ok"
+    UNSAT = "unsat"
+    TIMEOUT = "timeout"
+
+
+class MethodName(str, Enum):
+    REPLAN = "replan"
+    REVISE = "revise"
+    TUNNELS = "tunnels"
+
+
+class TunnelImpl(str, Enum):
+    TG = "tg"  # tunnel(A,X) externals in the generate rules
+    TC = "tc"  # forbidden(A,X) constraints
+
+
+class TunnelMetric(str, Enum):
+    MANHATTAN = "manhattan"  # the paper's definition
+    GRAPH = "graph"  # the authors' published code: distance in the grid graph
+
+
+@dataclass(frozen=True)
+class MethodSpec:
+    """The D-MAPF method of a run (paper sections 5-6)."""
+
+    name: MethodName = MethodName.REPLAN
+    tunnels: TunnelImpl = TunnelImpl.TG
+    width: int = 0
+    metric: TunnelMetric = TunnelMetric.MANHATTAN
+
+    def label(self) -> str:
+        """The paper's column names: Replan, R&A, TG_W2, TC_W0, ..."""
+        if self.name is MethodName.REPLAN:
+            return "Replan"
+        if self.name is MethodName.REVISE:
+            return "R&A"
+        return f"{self.tunnels.value.upper()}_W{self.width}"
+
+
+@dataclass
+class SolveStats:
+    """Statistics of one stage (summed over its solve calls)."""
+
+    ground_s: float = 0.0
+    solve_s: float = 0.0
+    total_s: float = 0.0
+    atoms: int = 0
+    rules: int = 0
+    conflicts: int = 0
+    choices: int = 0
+    solve_calls: int = 0
+    horizons: list[int] = field(default_factory=list)
+
+
+@dataclass
+class StageOutcome:
+    """The answer of one stage: the whole plan for every agent present (from time 0 or its start)."""
+
+    status: Status
+    plan: Plan | None
+    stats: SolveStats
+    makespan: int | None = None
+    message: str = ""
+
+
+@dataclass(frozen=True)
+class Change:
+    """What the monitor saw at time ``time``, with the executed prefix fixed (SPEC section 1).
+
+    ``prefix`` holds, for every agent ever present, its executed traversal: times 0..k for agents
+    present at k, 0..k-1 for agents leaving at k. ``positions`` are the time-k vertices of the
+    agents that stay; ``tunnels`` the tunnel vertices of every old agent (computed once, when it
+    first became old) when the method is ``tunnels``; ``paths`` the remaining path (vertex order
+    from its time-k vertex on) of every old agent when the method is ``revise``.
+    """
+
+    time: int
+    join: tuple[Agent, ...]
+    leave: tuple[AgentId, ...]
+    blocked: frozenset[Vertex]
+    prefix: Plan
+    old_agents: frozenset[AgentId]
+    tunnels: dict[AgentId, frozenset[Vertex]] = field(default_factory=dict)
+    paths: dict[AgentId, tuple[Vertex, ...]] = field(default_factory=dict)
+
+
+class Session(Protocol):
+    """One online run's solver: created for an instance and a method, then asked stage by stage."""
+
+    def solve_initial(self, deadline: float | None) -> StageOutcome:
+        """Solve the MAPF instance (stage 0). ``deadline`` is a ``time.monotonic()`` value."""
+        ...
+
+    def solve_change(self, change: Change, deadline: float | None) -> StageOutcome:
+        """Solve the D-MAPF problem after ``change``, reusing this session's clingo control."""
+        ...
+
+
+def new_session(instance: Instance, method: MethodSpec, encoding: str, max_horizon: int) -> Session:
+    """The backend for ``encoding`` (``fast`` or ``paper``)."""
+    if encoding == "paper":
+        from dmapf.asp.paper import PaperSession
+
+        return PaperSession(instance, method, max_horizon)
+    from dmapf.asp.fast import FastSession
+
+    return FastSession(instance, method, max_horizon)
