@@ -7,6 +7,7 @@ t and t+1 (x <= t < y). ``cost_l`` sums both over the whole traversal, ``cost_t`
 
 from __future__ import annotations
 
+from collections.abc import Collection, Mapping
 from dataclasses import dataclass
 
 from dmapf.model import AgentId, Plan, Traversal, Vertex
@@ -51,7 +52,9 @@ class Costs:
         return {"makespan": self.makespan, "soc": self.soc, "sop": self.sop}
 
 
-def plan_costs(plan: Plan, goals: dict[AgentId, Vertex], left: set[AgentId] | frozenset[AgentId] = frozenset()) -> Costs:
+def plan_costs(
+    plan: Plan, goals: dict[AgentId, Vertex], left: set[AgentId] | frozenset[AgentId] = frozenset()
+) -> Costs:
     """Makespan, SOC and SOP of a plan.
 
     ``makespan`` is the largest reach over the agents that did not leave (absolute time);

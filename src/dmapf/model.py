@@ -8,7 +8,7 @@ from __future__ import annotations
 
 from collections.abc import Iterable, Iterator, Mapping
 from dataclasses import dataclass, field, replace
-from enum import Enum
+from enum import Enum, StrEnum
 from functools import cached_property
 
 from dmapf.errors import BadInput
@@ -57,9 +57,7 @@ class Grid:
     def rows(self, blocked: frozenset[Vertex] | None = None) -> list[str]:
         """The grid as MovingAI rows: ``.`` free, ``@`` blocked."""
         b = self.obstacles if blocked is None else blocked
-        return [
-            "".join("@" if (x, y) in b else "." for x in range(self.width)) for y in range(self.height)
-        ]
+        return ["".join("@" if (x, y) in b else "." for x in range(self.width)) for y in range(self.height)]
 
 
 @dataclass(frozen=True)
@@ -89,17 +87,17 @@ class Event:
         return f"event at time {self.time}"
 
 
-class AtGoal(str, Enum):
+class AtGoal(StrEnum):
     STAY = "stay"
     VANISH = "vanish"
 
 
-class AtStart(str, Enum):
+class AtStart(StrEnum):
     APPEAR = "appear"
     WAIT = "wait"
 
 
-class Objective(str, Enum):
+class Objective(StrEnum):
     MAKESPAN = "makespan"
     SOC = "soc"
     SOP = "sop"
@@ -405,8 +403,8 @@ def _check_shared_goals(inst: Instance) -> None:
     tl = inst.timeline
     agents = inst.all_agents()
     by_goal: dict[Vertex, list[AgentId]] = {}
-    for a in agents.values():
-        by_goal.setdefault(a.goal, []).append(a.id)
+    for agent in agents.values():
+        by_goal.setdefault(agent.goal, []).append(agent.id)
     for goal, ids in by_goal.items():
         for i, a in enumerate(ids):
             for b in ids[i + 1 :]:

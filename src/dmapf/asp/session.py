@@ -8,30 +8,30 @@ Two backends implement :class:`Session`, one per encoding: ``fast`` (:mod:`dmapf
 from __future__ import annotations
 
 from dataclasses import dataclass, field
-from enum import Enum
+from enum import Enum, StrEnum
 from typing import Protocol
 
 from dmapf.model import Agent, AgentId, Instance, Plan, Vertex
 
 
-class Status(str, Enum):
+class Status(StrEnum):
     OK = "ok"
     UNSAT = "unsat"
     TIMEOUT = "timeout"
 
 
-class MethodName(str, Enum):
+class MethodName(StrEnum):
     REPLAN = "replan"
     REVISE = "revise"
     TUNNELS = "tunnels"
 
 
-class TunnelImpl(str, Enum):
+class TunnelImpl(StrEnum):
     TG = "tg"  # tunnel(A,X) externals in the generate rules
     TC = "tc"  # forbidden(A,X) constraints
 
 
-class TunnelMetric(str, Enum):
+class TunnelMetric(StrEnum):
     MANHATTAN = "manhattan"  # the paper's definition
     GRAPH = "graph"  # the authors' published code: distance in the grid graph
 

@@ -1,0 +1,417 @@
+"""The ``fast`` backend: dmapf's default encoding (``encodings/fast.lp``) on one clingo control.
+
+Every stage of an online run (the initial MAPF solve, then one per change) adds program parts
+to the same long-lived :class:`clingo.Control`: ``stage(s)`` with the stage's facts, then
+``step(s,h)`` for each horizon ``h`` from the stage's lower bound up, each adding only the band
+of new (node, time) cells, and ``check(s,h)`` whose ``query(s,h)`` external is assigned for the
+solve at ``h`` and released before ``h+1``. The prefix executed before a change is not solved
+again: the new stage starts from the agents' time-``k`` positions, and releasing the previous
+stage's ``active(s)`` external switches its atoms off for good.
+
+The breadth-first distances that prune the cells are computed here, once per agent and stage,
+on the agent's own graph: the grid without the obstacles present at the stage's time, the
+agent's tunnel (``tunnels`` with ``tg``), or the line of its remaining path (``revise``).
+"""
+
+from __future__ import annotations
+
+import time
+from collections import deque
+from collections.abc import Iterable
+from dataclasses import dataclass, field
+
+import clingo
+
+from dmapf.asp import control as ctlx
+from dmapf.asp.session import (
+    Change,
+    MethodName,
+    MethodSpec,
+    SolveStats,
+    StageOutcome,
+    Status,
+    TunnelImpl,
+)
+from dmapf.costs import cost_l, cost_p
+from dmapf.model import Agent, AgentId, AtGoal, AtStart, Instance, Objective, Plan, Traversal, Vertex
+
+Node = tuple[str, int]  # ("v", vertex id) | ("p", path index) | ("o", 0)
+OUT: Node = ("o", 0)
+
+
+@dataclass
+class AgentGraph:
+    """One agent's graph in one stage: its nodes, links (waits implicit), start and goal nodes."""
+
+    begin: Node
+    goal: Node
+    vertex: dict[Node, Vertex]
+    links: dict[Node, list[Node]]
+    forbidden: frozenset[Vertex] = frozenset()
+    restriction: str = ""  # what confines the agent, for messages
+
+    def bfs(self, source: Node, reverse: bool = False) -> dict[Node, int]:
+        graph = self.links
+        if reverse:
+            rev: dict[Node, list[Node]] = {n: [] for n in graph}
+            for m, outs in graph.items():
+                for n in outs:
+                    rev.setdefault(n, []).append(m)
+            graph = rev
+        dist = {source: 0}
+        queue = deque([source])
+        while queue:
+            m = queue.popleft()
+            d = dist[m] + 1
+            for n in graph.get(m, ()):
+                if n not in dist:
+                    dist[n] = d
+                    queue.append(n)
+        return dist
+
+
+@dataclass
+class StageAgent:
+    agent: Agent
+    graph: AgentGraph
+    dstart: dict[Node, int]
+    dgoal: dict[Node, int]
+    home_since: int | None = None  # on its goal continuously since this time (< stage time)
+
+
+@dataclass
+class _Stage:
+    index: int
+    time: int
+    agents: dict[AgentId, StageAgent] = field(default_factory=dict)
+
+
+class FastSession:
+    """A :class:`dmapf.asp.session.Session` on the fast encoding."""
+
+    def __init__(self, instance: Instance, method: MethodSpec, max_horizon: int) -> None:
+        self.instance = instance
+        self.method = method
+        self.max_horizon = max_horizon
+        self.settings = instance.settings
+        self.grid = instance.grid
+        self.control = ctlx.new_control()
+        if self.settings.objective is not Objective.MAKESPAN:
+            solve_conf = self.control.configuration.solve
+            assert isinstance(solve_conf, clingo.Configuration)
+            solve_conf.models = "0"  # optimise: enumerate up to the optimum
+        self._stage: _Stage | None = None
+        self._query: clingo.Symbol | None = None
+        self._base_stats = SolveStats()
+        self._ground_base()
+
+    # ---- setup ----------------------------------------------------------------------------------
+
+    def vid(self, v: Vertex) -> int:
+        return v[1] * self.grid.width + v[0]
+
+    def _ground_base(self) -> None:
+        grid = self.grid
+        facts: list[str] = []
+        for v in grid.cells():
+            i = self.vid(v)
+            facts.append(f"vx({i},{i}).")
+            facts.extend(f"link({i},{self.vid(u)})." for u in grid.neighbours(v))
+        s = self.settings
+        facts.append("stay." if s.at_goal is AtGoal.STAY else "vanish.")
+        if s.objective is Objective.SOC:
+            facts.append("soc.")
+        elif s.objective is Objective.SOP:
+            facts.append("sop.")
+        if s.following_conflicts:
+            facts.append("following.")
+        ctlx.load_encodings(self.control, "dmapf.asp.encodings", ["fast.lp"])
+        self.control.add("base", [], "\n".join(facts))
+        ctlx.ground(self.control, [("base", [])], self._base_stats)
+
+    # ---- the Session protocol -------------------------------------------------------------------
+
+    def solve_initial(self, deadline: float | None) -> StageOutcome:
+        agents = [
+            self._stage_agent(a, a.start, self.grid.obstacles, 0, None, None) for a in self.instance.agents
+        ]
+        outcome = self._solve_stage(0, 0, agents, Plan(()), deadline)
+        outcome.stats.ground_s += self._base_stats.ground_s
+        outcome.stats.total_s += self._base_stats.ground_s
+        return outcome
+
+    def solve_change(self, change: Change, deadline: float | None) -> StageOutcome:
+        k = change.time
+        agents: list[StageAgent] = []
+        joining = {j.id for j in change.join}
+        for a in self.instance.all_agents().values():
+            if a.id not in self._present_after(change):
+                continue
+            r = change.prefix.by_agent.get(a.id)
+            if r is not None and r.start_time <= k:
+                pos: Vertex | None = r.at(k)
+                if pos is None:  # vanished at its goal before k
+                    continue
+                if self.settings.at_goal is AtGoal.VANISH and pos == a.goal and r.end_time <= k:
+                    continue  # reaches its goal (and vanishes) exactly at k
+            else:
+                pos = None  # waiting outside (at_start: wait), or joining now
+                if a.id in joining and self.settings.at_start is AtStart.APPEAR:
+                    pos = a.start
+            old = a.id in change.old_agents
+            home = _home_since(r, a.goal, k) if r is not None and pos == a.goal else None
+            tunnel = change.tunnels.get(a.id) if old else None
+            path = change.paths.get(a.id) if old else None
+            agents.append(self._stage_agent(a, pos, change.blocked, k, tunnel, path, home))
+        index = (self._stage.index + 1) if self._stage else 1
+        return self._solve_stage(index, k, agents, change.prefix, deadline)
+
+    # ---- one stage -----------------------------------------------------------------------------
+
+    def _present_after(self, change: Change) -> set[AgentId]:
+        """The agents admitted by time k that have not left (SPEC: leavers occupy nothing from k)."""
+        return self.instance.timeline.present_ids_at(change.time)
+
+    def _stage_agent(
+        self,
+        a: Agent,
+        pos: Vertex | None,
+        blocked: frozenset[Vertex],
+        k: int,
+        tunnel: frozenset[Vertex] | None,
+        path: tuple[Vertex, ...] | None,
+        home: int | None = None,
+    ) -> StageAgent:
+        graph = self._agent_graph(a, pos, blocked, tunnel, path)
+        return StageAgent(
+            a, graph, graph.bfs(graph.begin), graph.bfs(graph.goal, reverse=True), home_since=home
+        )
+
+    def _agent_graph(
+        self,
+        a: Agent,
+        pos: Vertex | None,
+        blocked: frozenset[Vertex],
+        tunnel: frozenset[Vertex] | None,
+        path: tuple[Vertex, ...] | None,
+    ) -> AgentGraph:
+        grid = self.grid
+        if path is not None and self.method.name is MethodName.REVISE:
+            # Revise-and-Augment: the line of the remaining path, each index a node
+            vertex = {("p", i): v for i, v in enumerate(path) if v not in blocked}
+            links: dict[Node, list[Node]] = {n: [] for n in vertex}
+            for i in range(len(path) - 1):
+                if ("p", i) in vertex and ("p", i + 1) in vertex:
+                    links[("p", i)].append(("p", i + 1))
+            begin: Node = ("p", 0)
+            if pos is None:
+                links[OUT] = [("p", 0)]
+                begin = OUT
+            return AgentGraph(begin, ("p", len(path) - 1), vertex, links, restriction=" along its path")
+        allowed: frozenset[Vertex] | None = None
+        forbidden: frozenset[Vertex] = frozenset()
+        if tunnel is not None:
+            if self.method.tunnels is TunnelImpl.TG:
+                allowed = tunnel
+            else:
+                forbidden = frozenset(v for v in grid.cells() if v not in tunnel)
+        vertex = {}
+        links = {}
+        for v in grid.cells():
+            if v in blocked or (allowed is not None and v not in allowed):
+                continue
+            n = ("v", self.vid(v))
+            vertex[n] = v
+        for n, v in vertex.items():
+            links[n] = [m for u in grid.neighbours(v) if (m := ("v", self.vid(u))) in vertex]
+        start = ("v", self.vid(a.start))
+        if pos is None:
+            begin = OUT
+            links[OUT] = [start] if start in vertex else []
+        else:
+            begin = ("v", self.vid(pos))
+        inside = " inside its tunnel" if tunnel is not None else ""
+        return AgentGraph(begin, ("v", self.vid(a.goal)), vertex, links, forbidden, inside)
+
+    def _node_term(self, s: int, a: AgentId, n: Node) -> str:
+        kind, i = n
+        if kind == "v":
+            return str(i)
+        if kind == "p":
+            return f"p({s},{a},{i})"
+        return f"o({a})"
+
+    def _fixed_cost(self, k: int, agents: list[StageAgent], prefix: Plan) -> int:
+        """The part of the objective's cost that the prefix before ``k`` already fixed."""
+        in_stage = {sa.agent.id: sa for sa in agents}
+        objective = self.settings.objective
+        fixed = 0
+        for r in prefix:
+            if objective is Objective.SOP:
+                fixed += cost_p(r.truncated(k))
+            elif r.agent not in in_stage:
+                fixed += cost_l(r)  # left, or vanished at its goal
+            elif r.start_time <= k:
+                sa = in_stage[r.agent]
+                if self.settings.at_goal is AtGoal.STAY:
+                    home = sa.home_since if sa.home_since is not None else k
+                    fixed += min(home, k) - r.start_time
+                else:
+                    fixed += k - r.start_time
+        if objective is Objective.SOC and self.settings.at_goal is AtGoal.VANISH:
+            # an agent entering from outside counts its entry time, which reach - x does not
+            fixed -= sum(1 for sa in agents if sa.graph.begin == OUT)
+        return fixed
+
+    def _stage_facts(self, s: int, k: int, agents: list[StageAgent], prefix: Plan) -> str:
+        out: list[str] = [f"stagetime({s},{k})."]
+        bound = self.settings.bound
+        if bound is not None and self.settings.objective is not Objective.MAKESPAN:
+            out.append(f"bound({s},{bound - self._fixed_cost(k, agents, prefix)}).")
+        for sa in agents:
+            a = sa.agent.id
+            g = sa.graph
+            out.append(f"agent({s},{a}).")
+            out.append(f"goal({s},{a},{self._node_term(s, a, g.goal)}).")
+            if g.begin == OUT:
+                out.append(f"waitjoin({s},{a}).")
+                out.append(f"start({s},{a},{self._node_term(s, a, ('v', self.vid(sa.agent.start)))}).")
+            if self.settings.at_goal is AtGoal.VANISH:
+                out.append(f"vanishgoal({s},{a},{self._node_term(s, a, g.goal)}).")
+            for n, v in g.vertex.items():
+                if n[0] == "p":
+                    out.append(f"pathnode({s},{a},{n[1]},{self.vid(v)}).")
+            for v in g.forbidden:
+                out.append(f"forbidden({s},{a},{self.vid(v)}).")
+            if sa.home_since is not None and sa.home_since < k:
+                out.append(f"home({s},{a},{sa.home_since}).")
+            for n, ds in sa.dstart.items():
+                dg = sa.dgoal.get(n)
+                if dg is None:
+                    continue
+                term = self._node_term(s, a, n)
+                out.append(f"dstart({s},{a},{term},{ds}).dgoal({s},{a},{term},{dg}).")
+        return "\n".join(out)
+
+    def _lower_bound(self, k: int, agents: Iterable[StageAgent]) -> tuple[int, str | None]:
+        lb = k
+        for sa in agents:
+            d = sa.dgoal.get(sa.graph.begin)
+            if d is None:
+                return -1, (
+                    f"agent {sa.agent.id} cannot reach its goal {list(sa.agent.goal)}{sa.graph.restriction} "
+                    f"(from time {k}, with the obstacles present then)"
+                )
+            lb = max(lb, k + d)
+        return lb, None
+
+    def _solve_stage(
+        self, s: int, k: int, agents: list[StageAgent], prefix: Plan, deadline: float | None
+    ) -> StageOutcome:
+        """Ground stage ``s`` (times k..h) and raise h from the lower bound until a plan exists."""
+        started = time.perf_counter()
+        stats = SolveStats()
+        ctl = self.control
+        # switch the previous stage off for good
+        if self._query is not None:
+            ctl.release_external(self._query)
+            self._query = None
+        if self._stage is not None:
+            ctl.release_external(clingo.Function("active", [clingo.Number(self._stage.index)]))
+        stage = _Stage(s, k, {sa.agent.id: sa for sa in agents})
+        self._stage = stage
+        if not agents:
+            stats.total_s = time.perf_counter() - started
+            plan = self._merge(prefix, {}, k, k)
+            return StageOutcome(Status.OK, plan, stats, makespan=k)
+        lb, why = self._lower_bound(k, agents)
+        cap = self.max_horizon
+        if self.settings.objective is Objective.MAKESPAN and self.settings.bound is not None:
+            cap = min(cap, self.settings.bound)
+        if why is not None or lb > cap:
+            stats.total_s = time.perf_counter() - started
+            reason = why or f"the lower bound {lb} on the makespan exceeds the horizon cap {cap}"
+            return StageOutcome(Status.UNSAT, None, stats, message=reason)
+        ctl.add(f"facts{s}", [], self._stage_facts(s, k, agents, prefix))
+        S = clingo.Number(s)
+        parts = [(f"facts{s}", []), ("stage", [S])]
+        parts += [("step", [S, clingo.Number(h)]) for h in range(k, lb + 1)]
+        h = lb
+        while True:
+            parts.append(("check", [S, clingo.Number(h)]))
+            if ctlx.expired(deadline):
+                stats.total_s = time.perf_counter() - started
+                return StageOutcome(Status.TIMEOUT, None, stats, message=f"timed out at horizon {h}")
+            ctlx.ground(ctl, parts, stats)
+            if h == lb:
+                ctl.assign_external(clingo.Function("active", [S]), True)
+            query = clingo.Function("query", [S, clingo.Number(h)])
+            ctl.assign_external(query, True)
+            self._query = query
+            status, symbols = ctlx.solve(ctl, deadline, stats)
+            stats.horizons.append(h)
+            if status is Status.TIMEOUT:
+                stats.total_s = time.perf_counter() - started
+                return StageOutcome(Status.TIMEOUT, None, stats, message=f"timed out at horizon {h}")
+            if status is Status.OK:
+                plan = self._merge(prefix, self._decode(s, symbols), k, h)
+                stats.total_s = time.perf_counter() - started
+                msg = ""
+                if self.settings.objective is not Objective.MAKESPAN and ctlx.expired(deadline):
+                    msg = "timed out while optimising the cost: the best plan found is returned"
+                return StageOutcome(Status.OK, plan, stats, makespan=h, message=msg)
+            if h >= cap:
+                stats.total_s = time.perf_counter() - started
+                return StageOutcome(Status.UNSAT, None, stats, message=f"no plan with a makespan up to {cap}")
+            ctl.release_external(query)
+            self._query = None
+            h += 1
+            parts = [("step", [S, clingo.Number(h)])]
+
+    def _decode(self, s: int, model: list[clingo.Symbol]) -> dict[AgentId, dict[int, Vertex | None]]:
+        stage = self._stage
+        assert stage is not None
+        out: dict[AgentId, dict[int, Vertex | None]] = {}
+        width = self.grid.width
+        for sym in model:
+            if sym.name != "at" or sym.arguments[0].number != s:
+                continue
+            a = sym.arguments[1].number
+            n = sym.arguments[2]
+            t = sym.arguments[3].number
+            if n.type is clingo.SymbolType.Number:
+                v: Vertex | None = (n.number % width, n.number // width)
+            elif n.name == "p":
+                v = stage.agents[a].graph.vertex[("p", n.arguments[2].number)]
+            else:
+                v = None
+            out.setdefault(a, {})[t] = v
+        return out
+
+    def _merge(
+        self, prefix: Plan, positions: dict[AgentId, dict[int, Vertex | None]], k: int, h: int
+    ) -> Plan:
+        """The whole plan: each agent's executed prefix (before k) joined with its new positions."""
+        travs: dict[AgentId, Traversal] = {}
+        for r in prefix:
+            if r.agent not in positions:
+                travs[r.agent] = r
+        for a, pos in positions.items():
+            inside = {t: v for t, v in sorted(pos.items()) if v is not None}
+            if not inside:
+                continue
+            head: tuple[Vertex, ...] = ()
+            start = min(inside)
+            before = prefix.by_agent.get(a)
+            if before is not None and before.start_time < k:
+                head = before.truncated(k - 1).path
+                start = before.start_time
+            travs[a] = Traversal(a, start, head + tuple(inside.values()))
+        return Plan.of(travs.values())
+
+
+def _home_since(r: Traversal, goal: Vertex, k: int) -> int | None:
+    t = k
+    while t - 1 >= r.start_time and r.at(t - 1) == goal:
+        t -= 1
+    return t

@@ -1,0 +1,1 @@
+"""The paper's experiments (section 7): instance generators, the resumable runner, the reports."""

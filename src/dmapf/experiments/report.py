@@ -1,0 +1,381 @@
+"""``dmapf report DIR``: the paper's tables and figure regenerated from ``DIR/results.jsonl``.
+
+``DIR/report.md`` holds, per experiment found in the results:
+
+* experiment 1, per group (appendix C): one row per MAPF base (stage 0, the mean over the runs
+  that share it) and per D-MAPF stage of each instance; the makespan, then per method
+  ``total / solve / ground`` seconds;
+* experiment 1, per setup: the figure's averages (grounding and solving, summed over a run's
+  stages, averaged over the setup's instances);
+* experiment 2, Table 3: the average run time (all stages) per map and method;
+* experiment 2, Table 2: per instance and map, the MAPF and D-MAPF makespans, the plan and path
+  changes (Replan; TC and TG with widths 0, 2, 5) and Replan's agents diverted outside tunnels of
+  width 0, 2, 5, with how many vertices each visits outside (in agent order).
+
+A run that timed out shows ``timeout`` where a number would be, and ``-`` for the stages it never
+reached; nothing is filled in. ``DIR/times.png`` and ``DIR/times.svg`` draw the average grounding and
+solving time per setup (experiment 1) or map (experiment 2) and method as stacked bars; a bar with a
+timed-out run is drawn at the timeout, hatched and labelled.
+"""
+
+from __future__ import annotations
+
+from collections import defaultdict
+from collections.abc import Iterable, Sequence
+from pathlib import Path
+from statistics import mean
+from typing import Any
+
+from dmapf.experiments.runner import DEFAULT_METHODS, RESULTS, read_results
+from dmapf.experiments.worker import METHODS
+
+Record = dict[str, Any]
+Run = list[Record]
+
+TIMEOUT = "timeout"
+MISSING = "-"
+
+
+def _num(x: float | None) -> str:
+    return MISSING if x is None else f"{x:.2f}"
+
+
+def runs_of(records: Iterable[Record]) -> dict[tuple[str, str], Run]:
+    """The records grouped by (instance file, method), each run's stages in order."""
+    out: dict[tuple[str, str], Run] = defaultdict(list)
+    for r in records:
+        out[(r["file"], r["method"])].append(r)
+    for run in out.values():
+        run.sort(key=lambda r: -1 if r.get("stage") is None else r["stage"])
+    return dict(out)
+
+
+def method_order(present: Iterable[str], experiment: str) -> list[str]:
+    """The methods found, in the paper's order for the experiment, then the others in METHODS order."""
+    found = set(present)
+    first = [m for m in DEFAULT_METHODS.get(experiment, ()) if m in found]
+    return first + [m for m in METHODS if m in found and m not in first] + sorted(found - set(METHODS))
+
+
+def finished(run: Run) -> bool:
+    return bool(run) and run[0].get("run_status") == "ok"
+
+
+def stage(run: Run, n: int) -> Record | None:
+    for r in run:
+        if r.get("stage") == n:
+            return r
+    return None
+
+
+def stage_cell(run: Run | None, n: int) -> str:
+    """``total / solve / ground`` of stage ``n``; ``timeout`` where the run stopped there, else ``-``."""
+    if not run:
+        return MISSING
+    r = stage(run, n)
+    if r is not None:
+        if r.get("status") == "ok":
+            return f"{_num(r.get('total_s'))} / {_num(r.get('solve_s'))} / {_num(r.get('ground_s'))}"
+        return str(r.get("status"))
+    last = _last_stage(run)
+    stopped_there = last < 0 or (stage(run, last) or {}).get("status") == "ok"
+    if run[0].get("run_status") == TIMEOUT and n == last + 1 and stopped_there:
+        return TIMEOUT  # the run ran out of time in this stage, which left no record
+    return MISSING
+
+
+def _last_stage(run: Run) -> int:
+    return max((r["stage"] for r in run if r.get("stage") is not None), default=-1)
+
+
+def makespans(cells: dict[str, Record | None]) -> str:
+    """The makespan of a row: one number when the methods agree, else each method's."""
+    values = {m: r.get("makespan") for m, r in cells.items() if r is not None and r.get("status") == "ok"}
+    distinct = sorted({v for v in values.values() if v is not None})
+    if not distinct:
+        return MISSING
+    if len(distinct) == 1:
+        return str(distinct[0])
+    common = max(distinct, key=lambda v: sum(1 for x in values.values() if x == v))
+    others = ", ".join(f"{m}: {v}" for m, v in values.items() if v != common)
+    return f"{common} ({others})"
+
+
+def _count(r: Record | None, key: str) -> int | None:
+    """A count field that may hold a number or the list of ids."""
+    n = None if r is None else r.get(key)
+    if isinstance(n, list):
+        return len(n)
+    return n if isinstance(n, int) else None
+
+
+def _table(header: Sequence[str], rows: Iterable[Sequence[str]]) -> list[str]:
+    out = ["| " + " | ".join(header) + " |", "|" + "|".join("---" for _ in header) + "|"]
+    out += ["| " + " | ".join(row) + " |" for row in rows]
+    return out
+
+
+# -- experiment 1 ---------------------------------------------------------------------------------
+
+
+def exp1_group_table(runs: dict[tuple[str, str], Run], files: list[str], methods: list[str]) -> list[str]:
+    """Appendix C's table for one group: bases (stage 0) and every D-MAPF stage of the instances."""
+    info = {f: next(r for (g, _), run in runs.items() if g == f for r in run) for f in files}
+    rows: list[list[str]] = []
+    for base in sorted({info[f].get("base") or "" for f in files}):
+        mine = sorted(
+            (f for f in files if info[f].get("base") == base), key=lambda f: info[f].get("setup") or 0
+        )
+        cells: list[str] = []
+        firsts: dict[str, Record | None] = {}
+        for m in methods:
+            zeros = [stage(runs[(f, m)], 0) for f in mine if (f, m) in runs]
+            ok = [z for z in zeros if z is not None and z.get("status") == "ok"]
+            firsts[m] = ok[0] if ok else None
+            if ok:
+                cells.append(
+                    " / ".join(
+                        _num(mean(z.get(k) or 0.0 for z in ok)) for k in ("total_s", "solve_s", "ground_s")
+                    )
+                )
+            else:
+                cells.append(TIMEOUT if zeros else MISSING)
+        first = next((z for z in firsts.values() if z is not None), None)
+        agents = _count(first, "agents")
+        rows.append(
+            [base, "k=0" + (f", {agents} agents" if agents is not None else ""), makespans(firsts), *cells]
+        )
+        for f in mine:
+            stages = sorted(
+                {r["stage"] for m in methods for r in runs.get((f, m), []) if r.get("stage") not in (None, 0)}
+            )
+            for n in stages:
+                recs = {m: stage(runs.get((f, m), []), n) for m in methods}
+                any_rec = next((r for r in recs.values() if r is not None), {})
+                k, new = any_rec.get("time"), _count(any_rec, "new_agents")
+                what = f"k={k}" + (f", {new} agents" if new is not None else "")
+                rows.append(
+                    [
+                        info[f].get("label", f),
+                        what,
+                        makespans(recs),
+                        *(stage_cell(runs.get((f, m)), n) for m in methods),
+                    ]
+                )
+    return _table(["Instance", "Stage", "Mkspn", *methods], rows)
+
+
+def run_sums(run: Run) -> tuple[float, float, float] | None:
+    """(ground, solve, total) seconds summed over a finished run's stages; None if it did not finish."""
+    if not finished(run):
+        return None
+    rs = [r for r in run if r.get("stage") is not None]
+    return (
+        sum(r.get("ground_s") or 0.0 for r in rs),
+        sum(r.get("solve_s") or 0.0 for r in rs),
+        sum(r.get("total_s") or 0.0 for r in rs),
+    )
+
+
+def averages(runs: Iterable[Run]) -> tuple[float, float, float, int, int]:
+    """Mean ground, solve, total over the finished runs; how many finished, how many did not."""
+    sums = [run_sums(r) for r in runs]
+    ok = [s for s in sums if s is not None]
+    if not ok:
+        return (0.0, 0.0, 0.0, 0, len(sums))
+    return (
+        mean(s[0] for s in ok),
+        mean(s[1] for s in ok),
+        mean(s[2] for s in ok),
+        len(ok),
+        len(sums) - len(ok),
+    )
+
+
+def avg_cell(runs: list[Run]) -> str:
+    if not runs:
+        return MISSING
+    _, _, total, ok, failed = averages(runs)
+    if not ok:
+        return TIMEOUT
+    return _num(total) + (f" ({failed} {TIMEOUT})" if failed else "")
+
+
+def by_category(records: list[Record], experiment: str) -> dict[str, dict[str, list[Run]]]:
+    """Runs by setup (exp1, ``1 (20+5)``) or map (exp2), then method."""
+    out: dict[str, dict[str, list[Run]]] = defaultdict(lambda: defaultdict(list))
+    for (_, m), run in runs_of(r for r in records if r.get("experiment") == experiment).items():
+        r = run[0]
+        cat = f"{r.get('setup')} ({r.get('setup_label')})" if experiment == "exp1" else str(r.get("map"))
+        out[cat][m].append(run)
+    return {k: dict(v) for k, v in sorted(out.items())}
+
+
+# -- experiment 2 ---------------------------------------------------------------------------------
+
+
+def _diverted(r: Record | None, width: str) -> str:
+    if r is None:
+        return MISSING
+    d = (r.get("diverted") or {}).get(width)
+    if d is None:
+        return MISSING
+    amounts = [n for _, n in sorted(((int(a), n) for a, n in d.items()), key=lambda x: x[0]) if n]
+    return f"{len(amounts)}" + (f" [{'; '.join(str(n) for n in amounts)}]" if amounts else "")
+
+
+def exp2_quality(runs: dict[tuple[str, str], Run]) -> list[str]:
+    """Table 2 for every exp2 instance and map that Replan ran on."""
+    rows = []
+    files = sorted({f for f, _ in runs}, key=lambda f: (runs_first(runs, f).get("label", ""), f))
+    for f in files:
+        first = runs_first(runs, f)
+        replan = runs.get((f, "Replan"), [])
+        base = stage(replan, 0)
+        last = replan[-1] if finished(replan) else None
+
+        def changes(key: str, m: str, f: str = f) -> str:
+            run = runs.get((f, m))
+            if not run:
+                return MISSING
+            if not finished(run):
+                return TIMEOUT
+            return str(sum(r.get(key) or 0 for r in run if r.get("stage") not in (None, 0)))
+
+        def line(key: str, f: str = f) -> str:
+            parts = [f"Replan {changes(key, 'Replan', f)}"]
+            for impl in ("TC", "TG"):
+                parts.append(f"{impl} " + ", ".join(changes(key, f"{impl}_W{w}", f) for w in (0, 2, 5)))
+            return "; ".join(parts)
+
+        rows.append(
+            [
+                str(first.get("label")),
+                str(first.get("map")),
+                str(base.get("makespan")) if base and base.get("status") == "ok" else MISSING,
+                str(last.get("makespan")) if last else (TIMEOUT if replan else MISSING),
+                line("plan_changes"),
+                line("path_changes"),
+                *(_diverted(last, w) for w in ("0", "2", "5")),
+            ]
+        )
+    header = ["Instance", "Grid", "MAPF Mkspn", "D-MAPF Mkspn", "#Plan changes", "#Path changes"]
+    return _table([*header, "Diverted W0", "Diverted W2", "Diverted W5"], rows)
+
+
+def runs_first(runs: dict[tuple[str, str], Run], f: str) -> Record:
+    return next(run[0] for (g, _), run in runs.items() if g == f)
+
+
+# -- the whole report -----------------------------------------------------------------------------
+
+
+def render(records: list[Record]) -> str:
+    """The report's markdown text."""
+    out = ["# dmapf experiments", ""]
+    statuses: dict[str, int] = defaultdict(int)
+    for run in runs_of(records).values():
+        statuses[str(run[0].get("run_status"))] += 1
+    invalid = sum(1 for run in runs_of(records).values() if run[0].get("valid") is False)
+    versions = sorted({str(r.get("version")) for r in records})
+    encodings = sorted({str(r.get("encoding")) for r in records})
+    out.append(
+        f"{sum(statuses.values())} runs ("
+        + ", ".join(f"{n} {s}" for s, n in sorted(statuses.items()))
+        + f"); encodings {', '.join(encodings)}; dmapf {', '.join(versions)}; "
+        + f"plans failing the validator: {invalid}."
+    )
+    out.append("")
+    out.append("Times are seconds from clingo, `total / solve / ground`; `timeout` marks a run that did not")
+    out.append("finish in its time limit, `-` a stage it never reached or a run not made.")
+    for exp in ("exp1", "exp2"):
+        mine = [r for r in records if r.get("experiment") == exp]
+        if not mine:
+            continue
+        runs = runs_of(mine)
+        methods = method_order((m for _, m in runs), exp)
+        cats = by_category(records, exp)
+        if exp == "exp1":
+            out += ["", "## Experiment 1: empty grids (appendix C)", ""]
+            groups = sorted({str(run[0].get("group")) for run in runs.values()}, key=lambda g: (len(g), g))
+            for g in groups:
+                files = sorted({f for (f, _), run in runs.items() if str(run[0].get("group")) == g})
+                out += [f"### Group {g}", "", *exp1_group_table(runs, files, methods), ""]
+            out += ["### Average time per setup (the figure; all stages of a run)", ""]
+            rows = [[c, *(avg_cell(cats[c].get(m, [])) for m in methods)] for c in cats]
+            out += [*_table(["Setup", *methods], rows), ""]
+        else:
+            out += ["", "## Experiment 2: maps with obstacles", ""]
+            out += ["### Table 3: average run time (all stages)", ""]
+            rows = [[c, *(avg_cell(cats[c].get(m, [])) for m in methods)] for c in cats]
+            out += [*_table(["Grid", *methods], rows), ""]
+            out += ["### Table 2: quality of the D-MAPF plans", ""]
+            out += [
+                "Changes count old agents whose plan / path differs from the MAPF plan (TC and TG at widths"
+            ]
+            out += ["0, 2, 5); diverted: agents of Replan's plan outside their tunnel of width 0, 2, 5"]
+            out += ["[vertices outside, by agent].", ""]
+            out += [*exp2_quality(runs), ""]
+    return "\n".join(out) + "\n"
+
+
+def plot(records: list[Record], png: Path, svg: Path) -> None:
+    """Stacked bars of mean grounding and solving time per setup / map and method."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    exps = [e for e in ("exp1", "exp2") if any(r.get("experiment") == e for r in records)]
+    fig, axes = plt.subplots(len(exps) or 1, 1, figsize=(10, 4 * max(1, len(exps))), squeeze=False)
+    for ax, exp in zip(axes[:, 0], exps, strict=False):
+        cats = by_category(records, exp)
+        methods = method_order({m for c in cats.values() for m in c}, exp)
+        width = 0.8 / max(1, len(methods))
+        limit = max((r.get("timeout") or 0.0 for r in records if r.get("experiment") == exp), default=0.0)
+        for j, m in enumerate(methods):
+            xs, ground, solve, hatched = [], [], [], []
+            for i, c in enumerate(cats):
+                runs = cats[c].get(m, [])
+                if not runs:
+                    continue
+                g, s, _, _, failed = averages(runs)
+                xs.append(i + (j - (len(methods) - 1) / 2) * width)
+                if failed:
+                    ground.append(0.0)
+                    solve.append(0.0)
+                    hatched.append((xs[-1], limit or g + s))
+                else:
+                    ground.append(g)
+                    solve.append(s)
+            colour = f"C{j % 10}"
+            ax.bar(xs, ground, width, color=colour, label=f"{m} ground", edgecolor="black", linewidth=0.3)
+            ax.bar(
+                xs, solve, width, bottom=ground, color=colour, alpha=0.45, edgecolor="black", linewidth=0.3
+            )
+            for x, h in hatched:
+                ax.bar([x], [h], width, color="white", edgecolor=colour, hatch="//")
+                ax.text(x, h, TIMEOUT, rotation=90, ha="center", va="bottom", fontsize=7)
+        ax.set_xticks(range(len(cats)))
+        ax.set_xticklabels([f"Setup {c}" if exp == "exp1" else c for c in cats])
+        ax.set_ylabel("seconds (dark: grounding, light: solving)")
+        title = "empty 20x20 grids" if exp == "exp1" else "maps with obstacles"
+        ax.set_title(f"Average grounding and solving times, {title}")
+        ax.legend(fontsize=7, ncol=2)
+    fig.tight_layout()
+    fig.savefig(png, dpi=120)
+    fig.savefig(svg)
+    plt.close(fig)
+
+
+def write_report(out_dir: Path) -> Path:
+    """Write ``report.md``, ``times.png`` and ``times.svg`` in ``out_dir`` from its results."""
+    from dmapf.errors import BadInput
+
+    records = read_results(out_dir / RESULTS)
+    if not records:
+        raise BadInput("no results to report (results.jsonl is missing or empty)", source=str(out_dir))
+    path = out_dir / "report.md"
+    path.write_text(render(records), encoding="utf-8")
+    plot(records, out_dir / "times.png", out_dir / "times.svg")
+    return path

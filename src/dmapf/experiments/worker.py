@@ -1,0 +1,82 @@
+"""One experiment run in a process of its own: ``python -m dmapf.experiments.worker TASK.json OUT.json``.
+
+The runner starts this for every (instance, method, encoding), so that a crash or a run that will
+not stop takes nothing else down: the runner kills it after the timeout and a margin. The child
+solves the instance with :func:`dmapf.online.run`, checks the executed plan with the independent
+validator, and writes one record per stage (:func:`stage_records`) to ``OUT.json``.
+"""
+
+from __future__ import annotations
+
+import json
+import sys
+import time
+from pathlib import Path
+from typing import Any
+
+from dmapf.asp.session import MethodName, MethodSpec, TunnelImpl
+
+METHODS: dict[str, MethodSpec] = {
+    "Replan": MethodSpec(MethodName.REPLAN),
+    "R&A": MethodSpec(MethodName.REVISE),
+    **{
+        f"{impl.value.upper()}_W{w}": MethodSpec(MethodName.TUNNELS, impl, w)
+        for impl in (TunnelImpl.TG, TunnelImpl.TC)
+        for w in (0, 2, 5, 20)
+    },
+}
+"""The paper's column names -> methods (``MethodSpec.label()`` gives the name back)."""
+
+
+def method_spec(label: str) -> MethodSpec:
+    try:
+        return METHODS[label]
+    except KeyError:
+        from dmapf.errors import BadInput
+
+        raise BadInput(f"unknown method {label!r}; use one of {', '.join(METHODS)}") from None
+
+
+def stage_records(task: dict[str, Any]) -> list[dict[str, Any]]:
+    """Run ``task`` here and now: its stages as records (one record with ``stage: null`` if none)."""
+    from dmapf.io.instance import load_instance
+    from dmapf.online import run
+    from dmapf.validate import validate
+
+    inst = load_instance(Path(task["path"]))
+    started = time.monotonic()
+    result = run(inst, method=method_spec(task["method"]), encoding=task["encoding"], timeout=task["timeout"])
+    elapsed = time.monotonic() - started
+    status = str(getattr(result.status, "value", result.status))
+    valid: bool | None = None
+    violations: list[str] = []
+    if result.plan is not None and status == "ok":
+        report = validate(inst, result.plan)
+        valid = report.ok
+        violations = [v.message for v in report.violations[:5]]
+    costs = result.costs.as_dict() if result.costs is not None else None
+    run_fields = {
+        "run_status": status,
+        "run_message": result.message,
+        "run_s": round(elapsed, 3),
+        "valid": valid,
+        "violations": violations,
+        "costs": costs,
+    }
+    # a stage's own "method" (MAPF for stage 0) must not hide the run's method
+    stages = [
+        {("stage_method" if k == "method" else k): v for k, v in s.as_dict().items()} for s in result.stages
+    ]
+    return [{**s, **run_fields} for s in stages] or [{"stage": None, **run_fields}]
+
+
+def main(argv: list[str]) -> int:
+    task_file, out_file = Path(argv[0]), Path(argv[1])
+    task = json.loads(task_file.read_text(encoding="utf-8"))
+    records = stage_records(task)
+    out_file.write_text(json.dumps(records), encoding="utf-8")
+    return 0
+
+
+if __name__ == "__main__":  # pragma: no cover - exercised through the runner
+    sys.exit(main(sys.argv[1:]))

@@ -1,0 +1,311 @@
+"""The online framework (paper section 4 and its architecture figure): solve, execute, monitor, re-solve.
+
+``Solve MAPF`` computes the initial plan; ``Execute`` runs it step by step; the monitor sees the
+events of the instance at their times; at an event at time k the executed prefix is fixed (times
+0..k of the agents present at k, 0..k-1 of agents leaving at k) and ``Solve D-MAPF`` computes a
+new plan with the chosen method, on the same solver session (one clingo control); execution goes on.
+
+:class:`OnlineRun` is the live API a fleet controller drives (start, observe events as they
+happen, read the current plan); :func:`run` replays an instance file's events through it.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, field
+from typing import Any
+
+from dmapf import __version__
+from dmapf.asp.session import Change, MethodSpec, Session, StageOutcome, Status, new_session
+from dmapf.costs import Costs, plan_costs
+from dmapf.errors import BadInput
+from dmapf.methods import old_agent_restrictions
+from dmapf.metrics import Quality, quality
+from dmapf.model import AgentId, AtGoal, AtStart, Event, Instance, Plan, Traversal, Vertex, fmt_vertex
+
+DEFAULT_MAX_HORIZON = 256
+
+
+@dataclass
+class StageRecord:
+    """One stage's statistics, the records of ``dmapf solve --stats`` (SPEC section 3)."""
+
+    stage: int
+    time: int
+    method: str
+    status: str
+    makespan: int | None
+    ground_s: float
+    solve_s: float
+    total_s: float
+    plan_changes: int | None = None
+    path_changes: int | None = None
+    diverted: dict[str, dict[str, int]] = field(default_factory=dict)
+    atoms: int = 0
+    rules: int = 0
+    conflicts: int = 0
+    choices: int = 0
+    horizons: list[int] = field(default_factory=list)
+    agents: int = 0
+    new_agents: int = 0
+    soc: int | None = None
+    sop: int | None = None
+    message: str = ""
+
+    def as_dict(self) -> dict[str, Any]:
+        return {
+            "stage": self.stage,
+            "time": self.time,
+            "method": self.method,
+            "status": self.status,
+            "makespan": self.makespan,
+            "soc": self.soc,
+            "sop": self.sop,
+            "ground_s": round(self.ground_s, 4),
+            "solve_s": round(self.solve_s, 4),
+            "total_s": round(self.total_s, 4),
+            "plan_changes": self.plan_changes,
+            "path_changes": self.path_changes,
+            "diverted": self.diverted,
+            "atoms": self.atoms,
+            "rules": self.rules,
+            "conflicts": self.conflicts,
+            "choices": self.choices,
+            "horizons": self.horizons,
+            "agents": self.agents,
+            "new_agents": self.new_agents,
+            "message": self.message,
+        }
+
+
+@dataclass
+class RunResult:
+    """The answer of an online run: the executed trajectory when every stage succeeded."""
+
+    status: Status
+    plan: Plan | None
+    stages: list[StageRecord]
+    stage_plans: list[Plan]
+    costs: Costs | None
+    message: str = ""
+    version: str = __version__
+
+
+class OnlineRun:
+    """One online execution on one solver session.
+
+    >>> run = OnlineRun(instance)            # doctest: +SKIP
+    >>> run.start()                           # the initial MAPF plan (stage 0)
+    >>> run.observe(event)                    # an event seen at event.time: fix the prefix, re-solve
+    >>> run.plan                              # the plan being executed
+    """
+
+    def __init__(
+        self,
+        instance: Instance,
+        *,
+        method: MethodSpec = MethodSpec(),
+        encoding: str = "fast",
+        timeout: float | None = None,
+        max_horizon: int | None = None,
+        widths: tuple[int, ...] = (0, 2, 5),
+    ) -> None:
+        self.instance = instance
+        self.method = method
+        self.widths = widths
+        self.deadline = None if timeout is None else time.monotonic() + timeout
+        horizon = max_horizon if max_horizon is not None else _default_cap(instance)
+        self.session: Session = new_session(instance, method, encoding, horizon)
+        self.plan: Plan | None = None
+        self.stages: list[StageRecord] = []
+        self.stage_plans: list[Plan] = []
+        self.status = Status.OK
+        self.message = ""
+        self.time = 0
+        self._tunnels: dict[AgentId, frozenset[Vertex]] = {}
+        self._blocked = instance.grid.obstacles
+        self._joined: set[AgentId] = {a.id for a in instance.agents}
+        self._left: set[AgentId] = set()
+        self._stay = instance.settings.at_goal is AtGoal.STAY
+
+    # ---- the live API ---------------------------------------------------------------------------
+
+    def start(self) -> StageRecord:
+        """Solve MAPF (stage 0) and start executing at time 0."""
+        outcome = self.session.solve_initial(self.deadline)
+        return self._record(outcome, 0, None, frozenset(), len(self.instance.agents), 0)
+
+    def position(self, agent: AgentId, t: int) -> Vertex | None:
+        """Where the plan being executed puts ``agent`` at ``t`` (None: absent)."""
+        if self.plan is None:
+            return None
+        return self.plan.position(agent, t, stay=self._stay)
+
+    def observe(self, event: Event, index: int | None = None) -> StageRecord:
+        """The monitor saw ``event`` at ``event.time``: fix the executed prefix and solve D-MAPF."""
+        if self.plan is None or self.status is not Status.OK:
+            raise BadInput("no plan is being executed: the previous stage did not succeed")
+        k = event.time
+        if k < self.time:
+            raise BadInput(f"event times must be increasing: {k} is before time {self.time}")
+        where = f"events[{index}]" if index is not None else f"event at time {k}"
+        self._refuse_unhonourable(event, where)
+        prefix = self._prefix(k, frozenset(event.leave))
+        before = self.plan
+        self._blocked = (self._blocked - set(event.remove_obstacles)) | set(event.add_obstacles)
+        self._left |= set(event.leave)
+        self._joined |= {a.id for a in event.join}
+        old = frozenset(
+            a for a in before.by_agent if a not in self._left and (before[a].end_time >= k or self._stay)
+        )
+        tunnels, paths = old_agent_restrictions(
+            self.method, self.instance.grid, self._blocked, before, old, k, self._tunnels, self._stay
+        )
+        change = Change(k, event.join, event.leave, self._blocked, prefix, old, tunnels, paths)
+        outcome = self.session.solve_change(change, self.deadline)
+        self.time = k
+        return self._record(outcome, k, before, old, len(old) + len(event.join), len(event.join))
+
+    def result(self) -> RunResult:
+        costs = None
+        if self.plan is not None and self.status is Status.OK:
+            costs = plan_costs(self.plan, self._goals(), self._left)
+        return RunResult(
+            self.status,
+            self.plan if self.status is Status.OK else None,
+            self.stages,
+            self.stage_plans,
+            costs,
+            self.message,
+        )
+
+    # ---- execution and monitoring -----------------------------------------------------------------
+
+    def _goals(self) -> dict[AgentId, Vertex]:
+        return {a.id: a.goal for a in self.instance.all_agents().values()}
+
+    def _prefix(self, k: int, leaving: frozenset[AgentId]) -> Plan:
+        """The executed prefix at a change at ``k`` (SPEC section 1)."""
+        assert self.plan is not None
+        out: list[Traversal] = []
+        for r in self.plan:
+            last = k - 1 if r.agent in leaving else k
+            if r.start_time > last:
+                continue  # still waiting outside
+            if r.end_time >= last:
+                out.append(r.truncated(last))
+            elif self._stay and r.agent not in self._left:
+                out.append(Traversal(r.agent, r.start_time, r.path + (r.path[-1],) * (last - r.end_time)))
+            else:
+                out.append(r)  # vanished at its goal, or left earlier
+        return Plan.of(out)
+
+    def _refuse_unhonourable(self, event: Event, where: str) -> None:
+        """SPEC section 1: events that cannot be honoured, given the plan being executed."""
+        k = event.time
+        occupied: dict[Vertex, AgentId] = {}
+        assert self.plan is not None
+        for r in self.plan:
+            if r.agent in event.leave:
+                continue
+            v = self.plan.position(r.agent, k, stay=self._stay and r.agent not in self._left)
+            if v is not None:
+                occupied[v] = r.agent
+        for j, v in enumerate(event.add_obstacles):
+            if v in occupied:
+                raise BadInput(
+                    f"cannot add an obstacle on {fmt_vertex(v)} at time {k}: agent {occupied[v]} is there",
+                    place=f"{where}.add_obstacles[{j}]",
+                )
+        if self.instance.settings.at_start is AtStart.APPEAR:
+            blocked = (self._blocked - set(event.remove_obstacles)) | set(event.add_obstacles)
+            for j, a in enumerate(event.join):
+                if a.start in occupied:
+                    raise BadInput(
+                        f"agent {a.id} cannot appear on {fmt_vertex(a.start)} at time {k}: "
+                        f"agent {occupied[a.start]} is there",
+                        place=f"{where}.join[{j}].start",
+                    )
+                if a.start in blocked:
+                    raise BadInput(
+                        f"agent {a.id} cannot appear on {fmt_vertex(a.start)} at time {k}: it is blocked",
+                        place=f"{where}.join[{j}].start",
+                    )
+        for j, a in enumerate(event.join):
+            if a.id in self._joined:
+                raise BadInput(f"agent id {a.id} is already used", place=f"{where}.join[{j}].id")
+        for j, i in enumerate(event.leave):
+            if i not in self._joined or i in self._left:
+                raise BadInput(f"agent {i} cannot leave: it is not present", place=f"{where}.leave[{j}]")
+
+    def _record(
+        self,
+        outcome: StageOutcome,
+        k: int,
+        before: Plan | None,
+        old: frozenset[AgentId],
+        n_agents: int,
+        n_new: int,
+    ) -> StageRecord:
+        st = outcome.stats
+        rec = StageRecord(
+            stage=len(self.stages),
+            time=k,
+            method=self.method.label() if self.stages else "MAPF",
+            status=outcome.status.value,
+            makespan=None,
+            ground_s=st.ground_s,
+            solve_s=st.solve_s,
+            total_s=st.total_s,
+            atoms=st.atoms,
+            rules=st.rules,
+            conflicts=st.conflicts,
+            choices=st.choices,
+            horizons=list(st.horizons),
+            agents=n_agents,
+            new_agents=n_new,
+            message=outcome.message,
+        )
+        self.stages.append(rec)
+        if outcome.status is not Status.OK or outcome.plan is None:
+            self.status = outcome.status
+            self.message = outcome.message or f"stage {rec.stage} at time {k}: {outcome.status.value}"
+            return rec
+        costs = plan_costs(outcome.plan, self._goals(), self._left)
+        rec.makespan, rec.soc, rec.sop = costs.makespan, costs.soc, costs.sop
+        if before is not None:
+            q: Quality = quality(self.instance.grid, before, outcome.plan, old, self._stay, self.widths)
+            rec.plan_changes, rec.path_changes = q.plan_changes, q.path_changes
+            rec.diverted = q.diverted_json()
+        self.plan = outcome.plan
+        self.stage_plans.append(outcome.plan)
+        return rec
+
+
+def _default_cap(instance: Instance) -> int:
+    """A horizon cap generous enough never to cut an optimal plan short in practice."""
+    g = instance.grid
+    last_event = max((e.time for e in instance.events), default=0)
+    agents = len(instance.all_agents())
+    return max(DEFAULT_MAX_HORIZON, last_event + 4 * (g.width + g.height) + agents)
+
+
+def run(
+    instance: Instance,
+    *,
+    method: MethodSpec = MethodSpec(),
+    encoding: str = "fast",
+    timeout: float | None = None,
+    max_horizon: int | None = None,
+    widths: tuple[int, ...] = (0, 2, 5),
+) -> RunResult:
+    """Run the online framework over ``instance`` and its events; the executed trajectory."""
+    online = OnlineRun(
+        instance, method=method, encoding=encoding, timeout=timeout, max_horizon=max_horizon, widths=widths
+    )
+    online.start()
+    for n, event in enumerate(instance.events):
+        if online.status is not Status.OK:
+            break
+        online.observe(event, n)
+    return online.result()
