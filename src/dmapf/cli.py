@@ -275,7 +275,7 @@ def solve_command(
             dump_plan(
                 plan,
                 trace_dir / f"stage-{n}.json",
-                plan_costs(plan, goals, instance.timeline.leave_time.keys()),
+                plan_costs(plan, goals, set(instance.timeline.leave_time)),
             )
     if result.plan is None or result.costs is None:
         fail(f"{result.status.value}: {result.message}", EXIT_NEGATIVE)

@@ -52,9 +52,7 @@ class Costs:
         return {"makespan": self.makespan, "soc": self.soc, "sop": self.sop}
 
 
-def plan_costs(
-    plan: Plan, goals: dict[AgentId, Vertex], left: set[AgentId] | frozenset[AgentId] = frozenset()
-) -> Costs:
+def plan_costs(plan: Plan, goals: Mapping[AgentId, Vertex], left: Collection[AgentId] = frozenset()) -> Costs:
     """Makespan, SOC and SOP of a plan.
 
     ``makespan`` is the largest reach over the agents that did not leave (absolute time);

@@ -8,7 +8,7 @@ Two backends implement :class:`Session`, one per encoding: ``fast`` (:mod:`dmapf
 from __future__ import annotations
 
 from dataclasses import dataclass, field
-from enum import Enum, StrEnum
+from enum import StrEnum
 from typing import Protocol
 
 from dmapf.model import Agent, AgentId, Instance, Plan, Vertex
