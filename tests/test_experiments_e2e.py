@@ -16,12 +16,12 @@ SMALL = [
     "--source",
     "generated",
     "--size",
-    "8",
+    "10",
     "--agents-scale",
     "0.2",
     "--seed",
     "0",
-]  # seed 0: no joiner meets an agent on this small grid
+]  # on 10x10 no joiner meets an agent (on 8x8 some do, and the online loop refuses them)
 
 
 def records(out: Path) -> list[dict[str, object]]:

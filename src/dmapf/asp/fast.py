@@ -6,7 +6,7 @@ to the same long-lived :class:`clingo.Control`: ``stage(s)`` with the stage's fa
 of new (node, time) cells, and ``check(s,h)`` whose ``query(s,h)`` external is assigned for the
 solve at ``h`` and released before ``h+1``. The prefix executed before a change is not solved
 again: the new stage starts from the agents' time-``k`` positions, and releasing the previous
-stage's ``active(s)`` external switches its atoms off for good.
+stage's ``query(s,h)`` external switches its atoms off for good.
 
 The breadth-first distances that prune the cells are computed here, once per agent and stage,
 on the agent's own graph: the grid without the obstacles present at the stage's time, the
@@ -316,8 +316,6 @@ class FastSession:
         if self._query is not None:
             ctl.release_external(self._query)
             self._query = None
-        if self._stage is not None:
-            ctl.release_external(clingo.Function("active", [clingo.Number(self._stage.index)]))
         stage = _Stage(s, k, {sa.agent.id: sa for sa in agents})
         self._stage = stage
         if not agents:
@@ -335,16 +333,13 @@ class FastSession:
         ctl.add(f"facts{s}", [], self._stage_facts(s, k, agents, prefix))
         S = clingo.Number(s)
         parts = [(f"facts{s}", []), ("stage", [S])]
-        parts += [("step", [S, clingo.Number(h)]) for h in range(k, lb + 1)]
         h = lb
         while True:
-            parts.append(("check", [S, clingo.Number(h)]))
+            parts.append(("step", [S, clingo.Number(h)]))
             if ctlx.expired(deadline):
                 stats.total_s = time.perf_counter() - started
                 return StageOutcome(Status.TIMEOUT, None, stats, message=f"timed out at horizon {h}")
             ctlx.ground(ctl, parts, stats)
-            if h == lb:
-                ctl.assign_external(clingo.Function("active", [S]), True)
             query = clingo.Function("query", [S, clingo.Number(h)])
             ctl.assign_external(query, True)
             self._query = query
@@ -366,7 +361,7 @@ class FastSession:
             ctl.release_external(query)
             self._query = None
             h += 1
-            parts = [("step", [S, clingo.Number(h)])]
+            parts = []
 
     def _decode(self, s: int, model: list[clingo.Symbol]) -> dict[AgentId, dict[int, Vertex | None]]:
         stage = self._stage
@@ -376,9 +371,9 @@ class FastSession:
         for sym in model:
             if sym.name != "at" or sym.arguments[0].number != s:
                 continue
-            a = sym.arguments[1].number
-            n = sym.arguments[2]
-            t = sym.arguments[3].number
+            a = sym.arguments[2].number
+            n = sym.arguments[3]
+            t = sym.arguments[4].number
             if n.type is clingo.SymbolType.Number:
                 v: Vertex | None = (n.number % width, n.number // width)
             elif n.name == "p":

@@ -1,17 +1,18 @@
 % dmapf's default ("fast") encoding of MAPF and D-MAPF stages for multi-shot clingo.
 %
 % Same meaning as the paper's encoding (encodings/paper/), built so that grounding is small:
-%  * an agent A gets an atom at(s,A,N,T) only for nodes N it can reach by time T from where it
-%    is at the stage's start and from which it can still reach its goal by the horizon h
-%    (dstart/dgoal: breadth-first distances computed once per agent and stage by the driver);
-%  * raising the horizon from h-1 to h adds only the band of new (node, time) cells with
-%    T = h - dgoal(N): step(s,h) grounds just that band, and every constraint below is either
-%    complete when grounded or re-grounded for the cells that the band touches (a stronger copy;
-%    the older, weaker copy stays valid), so no rule of an earlier step is ever wrong later;
-%  * positions need no "exactly one" rule: a position is a choice that must follow a position
-%    at T-1 (support), at most one successor of a position is chosen, and the goal check at h
-%    needs an unbroken chain back to the start;
-%  * conflicts are cardinality constraints of linear size per vertex, per edge and per time.
+%  * an agent A gets an atom at(s,h,A,N,T) only for nodes N it can reach by time T from where
+%    it is at the stage's start K and from which it can still reach its goal by the horizon h:
+%    dstart/dgoal are breadth-first distances computed once per agent and stage by the driver,
+%    so a cell (N,T) exists iff K + dstart(N) <= T <= h - dgoal(N);
+%  * that pruning depends on h, so step(s,h) grounds the whole pruned window of stage s for
+%    horizon h, guarded by the external query(s,h): the driver raises h from the stage's lower
+%    bound and releases query(s,h) before trying h+1, which switches that copy off for good.
+%    (A band-incremental variant that shared layers across horizons re-grounded its conflict
+%    aggregates over ever-growing domains and was slower: see docs/benchmarks.md.)
+%  * each agent has at most one position per time (one choice rule per agent and time, exactly
+%    one in stay mode), a position must follow a position at T-1 through a link (support), and
+%    conflicts are cardinality constraints of linear size per vertex, per edge and per time.
 %
 % Stage s is one solve of the online framework (s=0 the initial MAPF; s>0 after a change at
 % time K = stagetime(s,K)). Nodes are grid vertices (integers y*width+x), an agent's waiting
@@ -21,89 +22,83 @@
 #program base.
 % link(M,N): a move between 4-neighbours M and N of the grid; vx(V,V): V is a grid vertex.
 % Both are given by the driver as facts, with the settings: stay or vanish, soc, sop, following.
-#show at/4.
+#show at/5.
 
 #program stage(s).
-#external active(s).
 link(s,M,N) :- link(M,N).
 link(s,V,V) :- vx(V,V).
 link(s,o(A),o(A)) :- waitjoin(s,A).
 link(s,o(A),N) :- waitjoin(s,A), start(s,A,N).
 vx(p(s,A,I),V) :- pathnode(s,A,I,V).
+% the same relations indexed the other way round: the grounder looks them up by their first
+% arguments, so lookups by the target node or the vertex need these
+xv(s,V,N) :- vx(N,V), vx(V,V).
+xv(s,V,p(s,A,I)) :- pathnode(s,A,I,V).
+knil(s,N,M) :- link(s,M,N).
 link(s,p(s,A,I),p(s,A,I)) :- pathnode(s,A,I,_).
 link(s,p(s,A,I),p(s,A,I+1)) :- pathnode(s,A,I,_), pathnode(s,A,I+1,_).
 
 #program step(s,h).
-% the band of cells that horizon h adds
-newcell(s,h,A,N,T) :- dgoal(s,A,N,D), dstart(s,A,N,S), stagetime(s,K), T = h-D, T >= K+S.
-cell(s,A,N,T) :- newcell(s,h,A,N,T).
+#external query(s,h).
 
-% the start position at the stage's time, then a choice of position at every later time
-at(s,A,N,K) :- newcell(s,h,A,N,K), stagetime(s,K), active(s).
-{ at(s,A,N,T) } :- newcell(s,h,A,N,T), stagetime(s,K), T > K, active(s).
+% the cells of horizon h
+cell(s,h,A,N,T) :- dstart(s,A,N,S), dgoal(s,A,N,D), stagetime(s,K), T = K+S..h-D.
+atime(s,h,A,T) :- cell(s,h,A,_,T).
+
+% the start position at the stage's time, then one position per later time (stay: exactly one,
+% until the horizon; vanish: at most one, until the agent reaches its goal)
+at(s,h,A,N,K) :- stagetime(s,K), cell(s,h,A,N,K), query(s,h).
+1 { at(s,h,A,N,T) : cell(s,h,A,N,T) } 1 :- stay, atime(s,h,A,T), stagetime(s,K), T > K, query(s,h).
+{ at(s,h,A,N,T) : cell(s,h,A,N,T) } 1 :- vanish, atime(s,h,A,T), stagetime(s,K), T > K, query(s,h).
 
 % support: a position follows a position at T-1 through a link (in vanish mode not from the
-% goal: the agent disappeared there). Complete when grounded: a later band never adds a
-% predecessor to an existing cell, since dgoal differs by at most one along a link.
-:- at(s,A,N,T), newcell(s,h,A,N,T), stagetime(s,K), T > K,
-   not at(s,A,M,T-1) : cell(s,A,M,T-1), link(s,M,N), not vanishgoal(s,A,M).
-
-% at most one successor of a position (so at most one position per time, by induction)
-succ(s,h,A,M,T-1) :- newcell(s,h,A,N,T), cell(s,A,M,T-1), link(s,M,N).
-:- succ(s,h,A,M,T-1), at(s,A,M,T-1), 2 { at(s,A,N,T) : cell(s,A,N,T), link(s,M,N) }.
+% goal: the agent disappeared there)
+pred(s,h,A,N,T,M) :- cell(s,h,A,M,P), T = P+1, link(s,M,N), cell(s,h,A,N,T),
+                      not vanishgoal(s,A,M).
+:- cell(s,h,A,N,T), stagetime(s,K), T > K, at(s,h,A,N,T), not at(s,h,A,M,T-1) : pred(s,h,A,N,T,M).
 
 % no obstacles: cells are never created on blocked vertices (dstart is undefined there).
 % Tunnels as constraints (tc): an old agent never visits a vertex forbidden to it.
-:- newcell(s,h,A,N,T), at(s,A,N,T), vx(N,V), forbidden(s,A,V).
+:- forbidden(s,A,V), xv(s,V,N), cell(s,h,A,N,T), at(s,h,A,N,T).
 
 % vertex conflicts: at most one agent on a vertex at a time
-vt(s,h,V,T) :- newcell(s,h,_,N,T), vx(N,V).
-:- vt(s,h,V,T), 2 { at(s,A,N,T) : cell(s,A,N,T), vx(N,V) }.
+vt(s,h,V,T) :- cell(s,h,_,N,T), vx(N,V).
+:- vt(s,h,V,T), 2 { at(s,h,A,N,T) : xv(s,V,N), cell(s,h,A,N,T) }.
 
 % swapping conflicts: at most one traversal of an edge {U,V} between T-1 and T
-pair(s,h,A,M,N,T) :- newcell(s,h,A,N,T), cell(s,A,M,T-1), link(s,M,N), M != N.
-pair(s,h,A,M,N,T) :- newcell(s,h,A,M,T-1), cell(s,A,N,T), link(s,M,N), M != N.
-mv(s,A,M,N,T) :- pair(s,h,A,M,N,T), at(s,A,M,T-1), at(s,A,N,T).
-mvc(s,A,M,N,T) :- pair(s,h,A,M,N,T).
-ev(s,h,U,V,T) :- pair(s,h,_,M,N,T), vx(M,U), vx(N,V), U < V.
-ev(s,h,V,U,T) :- pair(s,h,_,M,N,T), vx(M,U), vx(N,V), U > V.
-:- ev(s,h,U,V,T), 2 { mv(s,A,M,N,T) : mvc(s,A,M,N,T), vx(M,U), vx(N,V);
-                      mv(s,B,M,N,T) : mvc(s,B,M,N,T), vx(M,V), vx(N,U) }.
+mvc(s,h,A,M,N,T) :- cell(s,h,A,N,T), knil(s,N,M), M != N, cell(s,h,A,M,T-1).
+mv(s,h,A,M,N,T) :- mvc(s,h,A,M,N,T), at(s,h,A,M,T-1), at(s,h,A,N,T).
+ev(s,h,U,V,T) :- mvc(s,h,_,M,N,T), vx(M,U), vx(N,V), U < V.
+:- ev(s,h,U,V,T), 2 { mv(s,h,A,M,N,T) : xv(s,U,M), xv(s,V,N), mvc(s,h,A,M,N,T);
+                      mv(s,h,B,M,N,T) : xv(s,V,M), xv(s,U,N), mvc(s,h,B,M,N,T) }.
 
 % following conflicts (optional): no agent enters a vertex that another agent left at the same
 % step; an agent that vanished at T-1 or was outside at T-1 is not present at both times.
-fv(s,h,V,T) :- following, vt(s,h,V,T).
-fv(s,h,V,T+1) :- following, vt(s,h,V,T).
-:- fv(s,h,V,T), stagetime(s,K), T > K,
-   2 #count { A : at(s,A,N,T-1), cell(s,A,N,T-1), vx(N,V), not vanishgoal(s,A,N);
-              A : at(s,A,N,T), cell(s,A,N,T), vx(N,V), not at(s,A,o(A),T-1) }.
+:- following, vt(s,h,V,T), stagetime(s,K), T > K,
+   2 #count { A : xv(s,V,N), cell(s,h,A,N,T-1), at(s,h,A,N,T-1), not vanishgoal(s,A,N);
+              A : xv(s,V,N), cell(s,h,A,N,T), at(s,h,A,N,T), not at(s,h,A,o(A),T-1) }.
 
-#program check(s,h).
-#external query(s,h).
 % stay: every agent is at its goal at the horizon
-:- query(s,h), stay, agent(s,A), goal(s,A,N), not at(s,A,N,h).
+:- query(s,h), stay, agent(s,A), goal(s,A,N), not at(s,h,A,N,h).
 % vanish: every agent has reached its goal by the horizon
-reached(s,A,h) :- vanish, goal(s,A,N), at(s,A,N,T), cell(s,A,N,T), T <= h.
-:- query(s,h), vanish, agent(s,A), not reached(s,A,h).
+reached(s,h,A) :- vanish, goal(s,A,N), cell(s,h,A,N,T), at(s,h,A,N,T).
+:- query(s,h), vanish, agent(s,A), not reached(s,h,A).
 
 % sum of costs (stay): an agent is done at T when it is on its goal from T to h; it costs every
 % inside time before that. home(s,A,R): on its goal at the stage's start since time R < K.
-done(s,A,h,h) :- stay, soc, goal(s,A,N), at(s,A,N,h).
-done(s,A,T,h) :- stay, soc, done(s,A,T+1,h), goal(s,A,N), at(s,A,N,T), stagetime(s,K), T >= K.
-#minimize { 1,A,T : query(s,h), stay, soc, agent(s,A), at(s,A,N,T), cell(s,A,N,T), vx(N,_),
-                    T < h, not done(s,A,T,h);
-            K-R,A,home : query(s,h), stay, soc, home(s,A,R), stagetime(s,K), not done(s,A,K,h) }.
+done(s,h,A,h) :- stay, soc, goal(s,A,N), at(s,h,A,N,h).
+done(s,h,A,T) :- stay, soc, done(s,h,A,T+1), goal(s,A,N), cell(s,h,A,N,T), at(s,h,A,N,T).
+#minimize { 1,A,T : query(s,h), stay, soc, vx(N,_), cell(s,h,A,N,T), at(s,h,A,N,T), T < h, not done(s,h,A,T);
+            K-R,A,home : query(s,h), stay, soc, home(s,A,R), stagetime(s,K), not done(s,h,A,K) }.
 % sum of costs (vanish): every inside time after the stage's start until the goal
-#minimize { 1,A,T : query(s,h), vanish, soc, at(s,A,N,T), cell(s,A,N,T), vx(N,_), stagetime(s,K),
-                    T > K }.
+#minimize { 1,A,T : query(s,h), vanish, soc, vx(N,_), cell(s,h,A,N,T), at(s,h,A,N,T), stagetime(s,K), T > K }.
 % sum of path lengths: every move
-#minimize { 1,A,T : query(s,h), sop, mv(s,A,M,N,T), mvc(s,A,M,N,T), vx(M,_) }.
+#minimize { 1,A,T : query(s,h), sop, mv(s,h,A,M,N,T), vx(M,_) }.
 
 % a bound tau on the cost (the driver passes bound(s,B) with B = tau - the cost already fixed)
 :- query(s,h), stay, soc, bound(s,B),
-   #sum { 1,A,T : agent(s,A), at(s,A,N,T), cell(s,A,N,T), vx(N,_), T < h, not done(s,A,T,h);
-          K-R,A,home : home(s,A,R), stagetime(s,K), not done(s,A,K,h) } > B.
+   #sum { 1,A,T : vx(N,_), cell(s,h,A,N,T), at(s,h,A,N,T), T < h, not done(s,h,A,T);
+          K-R,A,home : home(s,A,R), stagetime(s,K), not done(s,h,A,K) } > B.
 :- query(s,h), vanish, soc, bound(s,B),
-   #sum { 1,A,T : at(s,A,N,T), cell(s,A,N,T), vx(N,_), stagetime(s,K), T > K } > B.
-:- query(s,h), sop, bound(s,B), #sum { 1,A,T : mv(s,A,M,N,T), mvc(s,A,M,N,T), vx(M,_) } > B.
-
+   #sum { 1,A,T : vx(N,_), cell(s,h,A,N,T), at(s,h,A,N,T), stagetime(s,K), T > K } > B.
+:- query(s,h), sop, bound(s,B), #sum { 1,A,T : mv(s,h,A,M,N,T), vx(M,_) } > B.
