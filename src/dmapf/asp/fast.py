@@ -2,11 +2,11 @@
 
 Every stage of an online run (the initial MAPF solve, then one per change) adds program parts
 to the same long-lived :class:`clingo.Control`: ``stage(s)`` with the stage's facts, then
-``step(s,h)`` for each horizon ``h`` from the stage's lower bound up, each adding only the band
-of new (node, time) cells, and ``check(s,h)`` whose ``query(s,h)`` external is assigned for the
-solve at ``h`` and released before ``h+1``. The prefix executed before a change is not solved
-again: the new stage starts from the agents' time-``k`` positions, and releasing the previous
-stage's ``query(s,h)`` external switches its atoms off for good.
+``step(s,h)`` for each horizon ``h`` from the stage's lower bound up: the pruned window of the
+stage for horizon ``h``, whose ``query(s,h)`` external is assigned for the solve at ``h`` and
+released before ``h+1`` (or before the next stage), which switches that copy off for good. The
+prefix executed before a change is not solved again: the new stage starts from the agents'
+time-``k`` positions.
 
 The breadth-first distances that prune the cells are computed here, once per agent and stage,
 on the agent's own graph: the grid without the obstacles present at the stage's time, the

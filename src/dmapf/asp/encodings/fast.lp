@@ -10,9 +10,9 @@
 %    bound and releases query(s,h) before trying h+1, which switches that copy off for good.
 %    (A band-incremental variant that shared layers across horizons re-grounded its conflict
 %    aggregates over ever-growing domains and was slower: see docs/benchmarks.md.)
-%  * each agent has at most one position per time (one choice rule per agent and time, exactly
-%    one in stay mode), a position must follow a position at T-1 through a link (support), and
-%    conflicts are cardinality constraints of linear size per vertex, per edge and per time.
+%  * positions need no "exactly one per time" rule: from each position exactly one move (or
+%    wait) is chosen, and conflicts are counting constraints of linear size per vertex, per
+%    edge and per time.
 %
 % Stage s is one solve of the online framework (s=0 the initial MAPF; s>0 after a change at
 % time K = stagetime(s,K)). Nodes are grid vertices (integers y*width+x), an agent's waiting
@@ -43,19 +43,15 @@ link(s,p(s,A,I),p(s,A,I+1)) :- pathnode(s,A,I,_), pathnode(s,A,I+1,_).
 
 % the cells of horizon h
 cell(s,h,A,N,T) :- dstart(s,A,N,S), dgoal(s,A,N,D), stagetime(s,K), T = K+S..h-D.
-atime(s,h,A,T) :- cell(s,h,A,_,T).
 
-% the start position at the stage's time, then one position per later time (stay: exactly one,
-% until the horizon; vanish: at most one, until the agent reaches its goal)
+% the start position at the stage's time; then from every position one move (or wait) to a
+% cell at the next time: exactly one until the horizon, or in vanish mode until the goal, where
+% the agent disappears. A position is only ever reached by a move from a position, so each
+% agent has one position per time, all chained back to its start.
 at(s,h,A,N,K) :- stagetime(s,K), cell(s,h,A,N,K), query(s,h).
-1 { at(s,h,A,N,T) : cell(s,h,A,N,T) } 1 :- stay, atime(s,h,A,T), stagetime(s,K), T > K, query(s,h).
-{ at(s,h,A,N,T) : cell(s,h,A,N,T) } 1 :- vanish, atime(s,h,A,T), stagetime(s,K), T > K, query(s,h).
-
-% support: a position follows a position at T-1 through a link (in vanish mode not from the
-% goal: the agent disappeared there)
-pred(s,h,A,N,T,M) :- cell(s,h,A,M,P), T = P+1, link(s,M,N), cell(s,h,A,N,T),
-                      not vanishgoal(s,A,M).
-:- cell(s,h,A,N,T), stagetime(s,K), T > K, at(s,h,A,N,T), not at(s,h,A,M,T-1) : pred(s,h,A,N,T,M).
+1 { go(s,h,A,M,N,P+1) : link(s,M,N), cell(s,h,A,N,P+1) } 1 :-
+    cell(s,h,A,M,P), P < h, at(s,h,A,M,P), not vanishgoal(s,A,M).
+at(s,h,A,N,T) :- go(s,h,A,_,N,T).
 
 % no obstacles: cells are never created on blocked vertices (dstart is undefined there).
 % Tunnels as constraints (tc): an old agent never visits a vertex forbidden to it.
@@ -63,14 +59,12 @@ pred(s,h,A,N,T,M) :- cell(s,h,A,M,P), T = P+1, link(s,M,N), cell(s,h,A,N,T),
 
 % vertex conflicts: at most one agent on a vertex at a time
 vt(s,h,V,T) :- cell(s,h,_,N,T), vx(N,V).
-:- vt(s,h,V,T), 2 { at(s,h,A,N,T) : xv(s,V,N), cell(s,h,A,N,T) }.
+:- vt(s,h,V,T), #count { A : xv(s,V,N), at(s,h,A,N,T) } >= 2.
 
 % swapping conflicts: at most one traversal of an edge {U,V} between T-1 and T
-mvc(s,h,A,M,N,T) :- cell(s,h,A,N,T), knil(s,N,M), M != N, cell(s,h,A,M,T-1).
-mv(s,h,A,M,N,T) :- mvc(s,h,A,M,N,T), at(s,h,A,M,T-1), at(s,h,A,N,T).
-ev(s,h,U,V,T) :- mvc(s,h,_,M,N,T), vx(M,U), vx(N,V), U < V.
-:- ev(s,h,U,V,T), 2 { mv(s,h,A,M,N,T) : xv(s,U,M), xv(s,V,N), mvc(s,h,A,M,N,T);
-                      mv(s,h,B,M,N,T) : xv(s,V,M), xv(s,U,N), mvc(s,h,B,M,N,T) }.
+ev(s,h,U,V,T) :- cell(s,h,A,N,T), knil(s,N,M), M != N, cell(s,h,A,M,T-1), vx(M,U), vx(N,V), U < V.
+:- ev(s,h,U,V,T), #count { A,M,N : xv(s,U,M), xv(s,V,N), go(s,h,A,M,N,T);
+                           A,M,N : xv(s,V,M), xv(s,U,N), go(s,h,A,M,N,T) } >= 2.
 
 % following conflicts (optional): no agent enters a vertex that another agent left at the same
 % step; an agent that vanished at T-1 or was outside at T-1 is not present at both times.
@@ -93,7 +87,7 @@ done(s,h,A,T) :- stay, soc, done(s,h,A,T+1), goal(s,A,N), cell(s,h,A,N,T), at(s,
 % sum of costs (vanish): every inside time after the stage's start until the goal
 #minimize { 1,A,T : query(s,h), vanish, soc, vx(N,_), cell(s,h,A,N,T), at(s,h,A,N,T), stagetime(s,K), T > K }.
 % sum of path lengths: every move
-#minimize { 1,A,T : query(s,h), sop, mv(s,h,A,M,N,T), vx(M,_) }.
+#minimize { 1,A,T : query(s,h), sop, go(s,h,A,M,N,T), M != N }.
 
 % a bound tau on the cost (the driver passes bound(s,B) with B = tau - the cost already fixed)
 :- query(s,h), stay, soc, bound(s,B),
@@ -101,4 +95,4 @@ done(s,h,A,T) :- stay, soc, done(s,h,A,T+1), goal(s,A,N), cell(s,h,A,N,T), at(s,
           K-R,A,home : home(s,A,R), stagetime(s,K), not done(s,h,A,K) } > B.
 :- query(s,h), vanish, soc, bound(s,B),
    #sum { 1,A,T : vx(N,_), cell(s,h,A,N,T), at(s,h,A,N,T), stagetime(s,K), T > K } > B.
-:- query(s,h), sop, bound(s,B), #sum { 1,A,T : mv(s,h,A,M,N,T), vx(M,_) } > B.
+:- query(s,h), sop, bound(s,B), #sum { 1,A,T : go(s,h,A,M,N,T), M != N } > B.
