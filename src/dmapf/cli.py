@@ -500,6 +500,127 @@ def report_command(out_dir: Path) -> None:
     click.echo(str(write_report(out_dir)))
 
 
+@main.group("bench")
+def bench_group() -> None:
+    """Benchmarks: the paper and fast encodings side by side, as markdown tables (stdout)."""
+
+
+def _tplp_dir(path: Path | None) -> Path:
+    from dmapf.experiments.runner import shared_folder
+
+    found = path or shared_folder("dmapf-tplp2025")
+    if found is None or not Path(found).is_dir():
+        raise BadInput("the authors' instances are not found; pass --tplp DIR", source="--tplp")
+    return Path(found)
+
+
+def _converted(tplp: Path, kind: str) -> list[Path]:
+    import tempfile
+
+    from dmapf.io.tplp import convert
+
+    out = Path(tempfile.mkdtemp(prefix="dmapf-bench-"))
+    convert(tplp, out)
+    return sorted((out / "exp1").glob(f"*-{kind}*.yaml"))
+
+
+@bench_group.command("mapf")
+@click.option("--tplp", type=click.Path(file_okay=False, path_type=Path), help="The authors' folder.")
+@click.option("--groups", default="1,2,3,4,5", show_default=True, help="Empty-grid groups (bases).")
+@click.option(
+    "--maps",
+    default="random-32-32-10,random-32-32-20,room-32-32-4,maze-32-32-2",
+    show_default=True,
+    help="MovingAI maps (full size) for the N-agent series.",
+)
+@click.option("--start", type=int, default=10, show_default=True, help="First N of the series.")
+@click.option("--step", type=int, default=10, show_default=True, help="N grows by this much.")
+@click.option("--stop", type=int, default=200, show_default=True, help="Largest N tried.")
+@click.option("--limit", type=float, default=60.0, show_default=True, help="Seconds per run.")
+@click.option(
+    "--paper-up-to",
+    type=int,
+    default=30,
+    show_default=True,
+    help="Run the paper encoding on the series only up to this N.",
+)
+@friendly
+def bench_mapf_command(
+    tplp: Path | None,
+    groups: str,
+    maps: str,
+    start: int,
+    step: int,
+    stop: int,
+    limit: float,
+    paper_up_to: int,
+) -> None:
+    """Stage 0 (MAPF) with both encodings: the authors' bases, then MovingAI N-agent series."""
+    from importlib.resources import files
+
+    from dmapf.asp.session import MethodSpec
+    from dmapf.experiments.bench import compare, header, line, movingai_series, summary
+    from dmapf.io import load_instance
+
+    rows = []
+    wanted = {f"g{g.strip()}" for g in groups.split(",") if g.strip()}
+    bases = (
+        [p for p in _converted(_tplp_dir(tplp), "base") if p.stem.split("-")[0] in wanted] if wanted else []
+    )
+    click.echo("## Empty 20x20 grid: the authors' Base-1 and Base-2 (stage 0)\n")
+    for text in header():
+        click.echo(text)
+    for p in bases:
+        for row in compare(p.stem, load_instance(p), MethodSpec(), limit, initial_only=True):
+            rows.append(row)
+            click.echo(line(row))
+    click.echo(f"\n{summary(rows)}\n")
+    data = files("dmapf.data.maps")
+    for name in [m.strip() for m in maps.split(",") if m.strip()]:
+        click.echo(f"## {name}: first N agents of {name}-random-1.scen, limit {limit:.0f} s\n")
+        for text in header():
+            click.echo(text)
+        series = movingai_series(
+            Path(str(data.joinpath(f"{name}.map"))),
+            Path(str(data.joinpath(f"{name}-random-1.scen"))),
+            start=start,
+            step=step,
+            limit=limit,
+            stop=stop,
+            paper_up_to=paper_up_to,
+        )
+        for row in series:
+            click.echo(line(row))
+        click.echo("")
+
+
+@bench_group.command("dmapf")
+@click.option("--tplp", type=click.Path(file_okay=False, path_type=Path), help="The authors' folder.")
+@click.option("--groups", default="1", show_default=True, help="Empty-grid groups.")
+@click.option("--methods", default="Replan,R&A,TG_W0,TC_W0", show_default=True)
+@click.option("--timeout", type=float, default=200.0, show_default=True, help="Seconds per run.")
+@friendly
+def bench_dmapf_command(tplp: Path | None, groups: str, methods: str, timeout: float) -> None:
+    """Every stage of the authors' experiment-1 instances: each method against its paper formulation."""
+    from dmapf.experiments.bench import compare, header, line, summary
+    from dmapf.experiments.worker import method_spec
+    from dmapf.io import load_instance
+
+    wanted = {f"g{g.strip()}" for g in groups.split(",") if g.strip()}
+    files_ = [p for p in _converted(_tplp_dir(tplp), "instance") if p.stem.split("-")[0] in wanted]
+    specs = [method_spec(m.strip()) for m in methods.split(",") if m.strip()]
+    rows = []
+    for text in header():
+        click.echo(text)
+    for p in files_:
+        inst = load_instance(p)
+        for spec in specs:
+            for row in compare(p.stem, inst, spec, timeout):
+                rows.append(row)
+                click.echo(line(row))
+    click.echo(f"\n{summary(rows)}")
+
+
 # --- pictures (dmapf.render) ---------------------------------------------------------------------
 
 # Which options mean something for which output kind: an option given for a kind that ignores it

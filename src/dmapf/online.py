@@ -45,6 +45,7 @@ class StageRecord:
     rules: int = 0
     conflicts: int = 0
     choices: int = 0
+    solve_calls: int = 0
     horizons: list[int] = field(default_factory=list)
     agents: int = 0
     new_agents: int = 0
@@ -71,6 +72,7 @@ class StageRecord:
             "rules": self.rules,
             "conflicts": self.conflicts,
             "choices": self.choices,
+            "solve_calls": self.solve_calls,
             "horizons": self.horizons,
             "agents": self.agents,
             "new_agents": self.new_agents,
@@ -261,6 +263,7 @@ class OnlineRun:
             rules=st.rules,
             conflicts=st.conflicts,
             choices=st.choices,
+            solve_calls=st.solve_calls,
             horizons=list(st.horizons),
             agents=n_agents,
             new_agents=n_new,

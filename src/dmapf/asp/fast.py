@@ -37,6 +37,7 @@ from dmapf.model import Agent, AgentId, AtGoal, AtStart, Instance, Objective, Pl
 
 Node = tuple[str, int]  # ("v", vertex id) | ("p", path index) | ("o", 0)
 OUT: Node = ("o", 0)
+FIRST_DELAY = 2
 
 
 @dataclass
@@ -102,6 +103,7 @@ class FastSession:
             solve_conf.models = "0"  # optimise: enumerate up to the optimum
         self._stage: _Stage | None = None
         self._query: clingo.Symbol | None = None
+        self._attempt = 0  # numbers the step(s,a,h,d) parts of the whole run
         self._base_stats = SolveStats()
         self._ground_base()
 
@@ -271,7 +273,7 @@ class FastSession:
         for sa in agents:
             a = sa.agent.id
             g = sa.graph
-            out.append(f"agent({s},{a}).")
+            out.append(f"agent({s},{a}).dist({s},{a},{sa.dgoal[g.begin]}).")
             out.append(f"goal({s},{a},{self._node_term(s, a, g.goal)}).")
             if g.begin == OUT:
                 out.append(f"waitjoin({s},{a}).")
@@ -334,17 +336,23 @@ class FastSession:
         S = clingo.Number(s)
         parts = [(f"facts{s}", []), ("stage", [S])]
         h = lb
+        min_dist = min(sa.dgoal[sa.graph.begin] for sa in agents)
+        delay = self._first_delay()
         while True:
-            parts.append(("step", [S, clingo.Number(h)]))
+            full = h - k - min_dist  # a delay bound this large cuts nothing
+            d = min(delay, full)
+            self._attempt += 1
+            parts.append(("step", [S, clingo.Number(self._attempt), clingo.Number(h), clingo.Number(d)]))
             if ctlx.expired(deadline):
                 stats.total_s = time.perf_counter() - started
                 return StageOutcome(Status.TIMEOUT, None, stats, message=f"timed out at horizon {h}")
             ctlx.ground(ctl, parts, stats)
-            query = clingo.Function("query", [S, clingo.Number(h)])
+            query = clingo.Function("query", [S, clingo.Number(self._attempt)])
             ctl.assign_external(query, True)
             self._query = query
             status, symbols = ctlx.solve(ctl, deadline, stats)
-            stats.horizons.append(h)
+            if not stats.horizons or stats.horizons[-1] != h:
+                stats.horizons.append(h)
             if status is Status.TIMEOUT:
                 stats.total_s = time.perf_counter() - started
                 return StageOutcome(Status.TIMEOUT, None, stats, message=f"timed out at horizon {h}")
@@ -355,13 +363,23 @@ class FastSession:
                 if self.settings.objective is not Objective.MAKESPAN and ctlx.expired(deadline):
                     msg = "timed out while optimising the cost: the best plan found is returned"
                 return StageOutcome(Status.OK, plan, stats, makespan=h, message=msg)
+            ctl.release_external(query)
+            self._query = None
+            parts = []
+            if d < full:
+                delay = 2 * max(delay, 1)  # the same horizon, with more room for detours
+                continue
             if h >= cap:
                 stats.total_s = time.perf_counter() - started
                 return StageOutcome(Status.UNSAT, None, stats, message=f"no plan with a makespan up to {cap}")
-            ctl.release_external(query)
-            self._query = None
             h += 1
-            parts = []
+            delay = self._first_delay()
+
+    def _first_delay(self) -> int:
+        """The first delay bound tried at a horizon; costs other than the makespan need all plans."""
+        if self.settings.objective is Objective.MAKESPAN:
+            return FIRST_DELAY
+        return self.max_horizon
 
     def _decode(self, s: int, model: list[clingo.Symbol]) -> dict[AgentId, dict[int, Vertex | None]]:
         stage = self._stage

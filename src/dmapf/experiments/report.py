@@ -139,7 +139,8 @@ def exp1_group_table(runs: dict[tuple[str, str], Run], files: list[str], methods
                     )
                 )
             else:
-                cells.append(TIMEOUT if zeros else MISSING)
+                tried = [runs[(f, m)] for f in mine if (f, m) in runs]
+                cells.append(failure_label(tried) if zeros else MISSING)
         first = next((z for z in firsts.values() if z is not None), None)
         agents = _count(first, "agents")
         rows.append(
@@ -192,13 +193,24 @@ def averages(runs: Iterable[Run]) -> tuple[float, float, float, int, int]:
     )
 
 
+def failure_label(runs: list[Run], counts: bool = False) -> str:
+    """What the unfinished ``runs`` ended with (``timeout``, ``error``, ``unsat``), by status."""
+    tally: dict[str, int] = defaultdict(int)
+    for run in runs:
+        if not finished(run):
+            tally[str(run[0].get("run_status")) if run else TIMEOUT] += 1
+    if counts:
+        return ", ".join(f"{n} {s}" for s, n in sorted(tally.items()))
+    return ", ".join(sorted(tally)) or TIMEOUT
+
+
 def avg_cell(runs: list[Run]) -> str:
     if not runs:
         return MISSING
     _, _, total, ok, failed = averages(runs)
     if not ok:
-        return TIMEOUT
-    return _num(total) + (f" ({failed} {TIMEOUT})" if failed else "")
+        return failure_label(runs)
+    return _num(total) + (f" ({failure_label(runs, counts=True)})" if failed else "")
 
 
 def by_category(records: list[Record], experiment: str) -> dict[str, dict[str, list[Run]]]:
@@ -344,7 +356,7 @@ def plot(records: list[Record], png: Path, svg: Path) -> None:
                 if failed:
                     ground.append(0.0)
                     solve.append(0.0)
-                    hatched.append((xs[-1], limit or g + s))
+                    hatched.append((xs[-1], limit or g + s, failure_label(runs)))
                 else:
                     ground.append(g)
                     solve.append(s)
@@ -353,9 +365,9 @@ def plot(records: list[Record], png: Path, svg: Path) -> None:
             ax.bar(
                 xs, solve, width, bottom=ground, color=colour, alpha=0.45, edgecolor="black", linewidth=0.3
             )
-            for x, h in hatched:
+            for x, h, label in hatched:
                 ax.bar([x], [h], width, color="white", edgecolor=colour, hatch="//")
-                ax.text(x, h, TIMEOUT, rotation=90, ha="center", va="bottom", fontsize=7)
+                ax.text(x, h, label, rotation=90, ha="center", va="bottom", fontsize=7)
         ax.set_xticks(range(len(cats)))
         ax.set_xticklabels([f"Setup {c}" if exp == "exp1" else c for c in cats])
         ax.set_ylabel("seconds (dark: grounding, light: solving)")

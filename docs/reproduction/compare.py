@@ -1,0 +1,180 @@
+"""Side-by-side tables: the paper's published figures next to dmapf's measured ones.
+
+Usage (from the repository root):
+
+    .venv/bin/python docs/reproduction/compare.py results/exp1-fast results/exp1-paper \
+        results/exp2-fast [results/exp2-paper] > /tmp/compare.md
+
+Reads each folder's ``results.jsonl`` (through dmapf's own ``read_results``, so a run tried
+twice counts once) and the paper's tables (``paper_tables.py``). Prints markdown.
+"""
+
+from __future__ import annotations
+
+import sys
+from collections import defaultdict
+from pathlib import Path
+from statistics import median
+from typing import Any
+
+sys.path.insert(0, str(Path(__file__).parent))
+from paper_tables import PAPER, exp1 as paper_exp1  # noqa: E402
+
+from dmapf.experiments.report import runs_of  # noqa: E402
+from dmapf.experiments.runner import read_results  # noqa: E402
+
+EXP1_METHODS = ["Replan", "R&A", "TG_W0", "TG_W20", "TC_W0", "TC_W20"]
+EXP2_METHODS = ["Replan", "TC_W0", "TC_W2", "TC_W5", "TG_W0", "TG_W2", "TG_W5"]
+TABLE3 = {  # the paper's Table 3 (average total seconds over its 50 instances per map)
+    "random 10%": [39.65, 47.82, 44.62, 43.22, 48.44, 48.53, 48.99],
+    "random 20%": [33.90, 39.45, 37.11, 36.06, 41.17, 41.60, 42.19],
+    "room": [38.61, 39.65, 34.44, 34.22, 42.72, 41.98, 43.93],
+}
+
+
+def load(folder: str) -> list[dict[str, Any]]:
+    return read_results(Path(folder) / "results.jsonl")
+
+
+def fmt(x: float | None) -> str:
+    return "-" if x is None else f"{x:.2f}"
+
+
+def stage_makespans(runs: dict, file: str, n: int, methods: list[str]) -> str:
+    """Our makespan of stage n: one number if all methods that reached it agree."""
+    vals: dict[str, Any] = {}
+    for m in methods:
+        for r in runs.get((file, m), []):
+            if r.get("stage") == n and r.get("status") == "ok":
+                vals[m] = r.get("makespan")
+    if not vals:
+        statuses = {runs[(file, m)][0].get("run_status") for m in methods if (file, m) in runs}
+        return "/".join(sorted(str(s) for s in statuses)) if statuses else "not run"
+    distinct = sorted(set(vals.values()))
+    if len(distinct) == 1:
+        return str(distinct[0])
+    return ", ".join(f"{m} {v}" for m, v in vals.items())
+
+
+def stage_total(runs: dict, file: str, m: str, n: int) -> str:
+    run = runs.get((file, m))
+    if not run:
+        return "·"
+    for r in run:
+        if r.get("stage") == n:
+            return fmt(r.get("total_s")) if r.get("status") == "ok" else str(r.get("status"))
+    st = run[0].get("run_status")
+    return "ok?" if st == "ok" else str(st)
+
+
+def exp1_tables(results: dict[str, list[dict[str, Any]]]) -> list[str]:
+    paper = paper_exp1(PAPER.read_text(encoding="utf-8"))
+    runs = {enc: runs_of(r for r in recs if r.get("experiment") == "exp1") for enc, recs in results.items()}
+    out: list[str] = []
+    for g in range(1, 6):
+        rows = [p for p in paper if p["group"] == g]
+        out += [f"#### Group {g}", ""]
+        encs = list(runs)
+        head = ["Instance", "k", "new", "paper Mkspn", *(f"{e} Mkspn" for e in encs)]
+        head += [f"{m} (paper / {' / '.join(encs)})" for m in EXP1_METHODS]
+        out += ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
+        for p in rows:
+            inst = p["instance"]
+            num = inst.split("-")[1]
+            if inst.startswith("Base"):
+                # stage 0 of the first instance on that base that was run
+                cand = [f"exp1/g{g}-instance{i}.yaml" for i in ((1, 2) if num == "1" else (3, 4, 5))]
+                n = 0
+            else:
+                cand = [f"exp1/g{g}-instance{num}.yaml"]
+                stages = [q for q in rows if q["instance"] == inst]
+                n = 1 + stages.index(p)
+            cells = []
+            for e in encs:
+                fs = [f for f in cand if any((f, m) in runs[e] for m in EXP1_METHODS)]
+                ok = [f for f in fs if stage_makespans(runs[e], f, n, EXP1_METHODS)[:1].isdigit()]
+                f = (ok or fs or [None])[0]
+                cells.append(stage_makespans(runs[e], f, n, EXP1_METHODS) if f else "not run")
+            tcells = []
+            for m in EXP1_METHODS:
+                pt = p["times"].get(m)
+                parts = [fmt(pt[0]) if pt else "n/a"]
+                for e in encs:
+                    fs = [f for f in cand if (f, m) in runs[e]]
+                    oks = [f for f in fs if stage_total(runs[e], f, m, n)[:1].isdigit()]
+                    f = (oks or fs or [None])[0]
+                    parts.append(stage_total(runs[e], f, m, n) if f else "·")
+                tcells.append(" / ".join(parts))
+            out.append("| " + " | ".join([inst, str(p["k"]), str(p["new"]), str(p["makespan"]), *cells, *tcells]) + " |")
+        out.append("")
+    return out
+
+
+def run_total(run: list[dict[str, Any]]) -> float | None:
+    if not run or run[0].get("run_status") != "ok":
+        return None
+    return sum(r.get("total_s") or 0.0 for r in run if r.get("stage") is not None)
+
+
+def medians(results: dict[str, list[dict[str, Any]]], experiment: str, methods: list[str]) -> list[str]:
+    """Median total time (all stages) per method and encoding, over the runs that finished."""
+    out = ["| method | " + " | ".join(f"{e}: median s (finished/runs)" for e in results) + " |"]
+    out.append("|---|" + "---|" * len(results))
+    for m in methods:
+        cells = []
+        for e, recs in results.items():
+            runs = runs_of(r for r in recs if r.get("experiment") == experiment)
+            mine = [run for (f, mm), run in runs.items() if mm == m]
+            tot = [t for t in (run_total(r) for r in mine) if t is not None]
+            cells.append(f"{median(tot):.2f} ({len(tot)}/{len(mine)})" if tot else f"- (0/{len(mine)})")
+        out.append(f"| {m} | " + " | ".join(cells) + " |")
+    return out
+
+
+def paired_ratio(fast: list[dict[str, Any]], paper: list[dict[str, Any]], experiment: str) -> list[str]:
+    """paper-encoding / fast-encoding total time, on the (instance, method) pairs both finished."""
+    a = runs_of(r for r in fast if r.get("experiment") == experiment)
+    b = runs_of(r for r in paper if r.get("experiment") == experiment)
+    by_m: dict[str, list[tuple[float, float]]] = defaultdict(list)
+    for key, run in b.items():
+        tb, ta = run_total(run), run_total(a.get(key, []))
+        if tb is not None and ta is not None and ta > 0:
+            by_m[key[1]].append((ta, tb))
+    out = ["| method | pairs | fast total s (sum) | paper total s (sum) | ratio paper/fast (median of pairs) |"]
+    out.append("|---|---|---|---|---|")
+    for m, pairs in sorted(by_m.items()):
+        ratios = [tb / ta for ta, tb in pairs]
+        out.append(
+            f"| {m} | {len(pairs)} | {sum(p[0] for p in pairs):.2f} | {sum(p[1] for p in pairs):.2f} | "
+            f"{median(ratios):.2f} |"
+        )
+    return out
+
+
+def main(argv: list[str]) -> None:
+    by_exp: dict[str, dict[str, list[dict[str, Any]]]] = defaultdict(dict)
+    for folder in argv:
+        recs = load(folder)
+        if not recs:
+            continue
+        exp = recs[0]["experiment"]
+        enc = recs[0]["encoding"]
+        by_exp[exp][enc] = recs
+    out: list[str] = []
+    if "exp1" in by_exp:
+        out += ["### Experiment 1 per stage", ""]
+        out += exp1_tables(by_exp["exp1"])
+        out += ["### Experiment 1 median total time per run", ""]
+        out += medians(by_exp["exp1"], "exp1", EXP1_METHODS) + [""]
+        if {"fast", "paper"} <= set(by_exp["exp1"]):
+            out += paired_ratio(by_exp["exp1"]["fast"], by_exp["exp1"]["paper"], "exp1") + [""]
+    if "exp2" in by_exp:
+        out += ["### Experiment 2 median total time per run", ""]
+        out += medians(by_exp["exp2"], "exp2", EXP2_METHODS) + [""]
+        if {"fast", "paper"} <= set(by_exp["exp2"]):
+            out += paired_ratio(by_exp["exp2"]["fast"], by_exp["exp2"]["paper"], "exp2") + [""]
+    print("\n".join(out))
+
+
+if __name__ == "__main__":
+    main(sys.argv[1:])
