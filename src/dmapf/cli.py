@@ -536,7 +536,8 @@ def _converted(tplp: Path, kind: str) -> list[Path]:
 @click.option("--start", type=int, default=10, show_default=True, help="First N of the series.")
 @click.option("--step", type=int, default=10, show_default=True, help="N grows by this much.")
 @click.option("--stop", type=int, default=200, show_default=True, help="Largest N tried.")
-@click.option("--limit", type=float, default=60.0, show_default=True, help="Seconds per run.")
+@click.option("--limit", type=float, default=60.0, show_default=True, help="Seconds per series run.")
+@click.option("--base-timeout", type=float, default=200.0, show_default=True, help="Seconds per base run.")
 @click.option(
     "--paper-up-to",
     type=int,
@@ -553,6 +554,7 @@ def bench_mapf_command(
     step: int,
     stop: int,
     limit: float,
+    base_timeout: float,
     paper_up_to: int,
 ) -> None:
     """Stage 0 (MAPF) with both encodings: the authors' bases, then MovingAI N-agent series."""
@@ -571,7 +573,7 @@ def bench_mapf_command(
     for text in header():
         click.echo(text)
     for p in bases:
-        for row in compare(p.stem, load_instance(p), MethodSpec(), limit, initial_only=True):
+        for row in compare(p.stem, load_instance(p), MethodSpec(), base_timeout, initial_only=True):
             rows.append(row)
             click.echo(line(row))
     click.echo(f"\n{summary(rows)}\n")

@@ -12,7 +12,7 @@ happen, read the current plan); :func:`run` replays an instance file's events th
 from __future__ import annotations
 
 import time
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from typing import Any
 
 from dmapf import __version__
@@ -21,7 +21,18 @@ from dmapf.costs import Costs, plan_costs
 from dmapf.errors import BadInput
 from dmapf.methods import old_agent_restrictions
 from dmapf.metrics import Quality, quality
-from dmapf.model import AgentId, AtGoal, AtStart, Event, Instance, Plan, Traversal, Vertex, fmt_vertex
+from dmapf.model import (
+    Agent,
+    AgentId,
+    AtGoal,
+    AtStart,
+    Event,
+    Instance,
+    Plan,
+    Traversal,
+    Vertex,
+    fmt_vertex,
+)
 
 DEFAULT_MAX_HORIZON = 256
 
@@ -98,6 +109,7 @@ class OnlineRun:
 
     >>> run = OnlineRun(instance)            # doctest: +SKIP
     >>> run.start()                           # the initial MAPF plan (stage 0)
+    >>> run.advance(3)                        # execute up to time 3: where everyone is
     >>> run.observe(event)                    # an event seen at event.time: fix the prefix, re-solve
     >>> run.plan                              # the plan being executed
     """
@@ -126,7 +138,8 @@ class OnlineRun:
         self.time = 0
         self._tunnels: dict[AgentId, frozenset[Vertex]] = {}
         self._blocked = instance.grid.obstacles
-        self._joined: set[AgentId] = {a.id for a in instance.agents}
+        self._agents: dict[AgentId, Agent] = {a.id: a for a in instance.agents}
+        self._joined: set[AgentId] = set(self._agents)
         self._left: set[AgentId] = set()
         self._stay = instance.settings.at_goal is AtGoal.STAY
 
@@ -136,6 +149,18 @@ class OnlineRun:
         """Solve MAPF (stage 0) and start executing at time 0."""
         outcome = self.session.solve_initial(self.deadline)
         return self._record(outcome, 0, None, frozenset(), len(self.instance.agents), 0)
+
+    def advance(self, t: int) -> dict[AgentId, Vertex]:
+        """Execute the plan up to time ``t``; the positions of the agents present then.
+
+        Time only moves forward: a later event must come at ``t`` or after.
+        """
+        if t < self.time:
+            raise BadInput(f"time only moves forward: {t} is before the current time {self.time}")
+        self.time = t
+        if self.plan is None:
+            return {}
+        return {r.agent: v for r in self.plan if (v := self.position(r.agent, t)) is not None}
 
     def position(self, agent: AgentId, t: int) -> Vertex | None:
         """Where the plan being executed puts ``agent`` at ``t`` (None: absent)."""
@@ -157,13 +182,15 @@ class OnlineRun:
         self._blocked = (self._blocked - set(event.remove_obstacles)) | set(event.add_obstacles)
         self._left |= set(event.leave)
         self._joined |= {a.id for a in event.join}
+        self._agents.update({a.id: replace(a, join=k) for a in event.join})
+        present = tuple(a for i, a in self._agents.items() if i not in self._left)
         old = frozenset(
             a for a in before.by_agent if a not in self._left and (before[a].end_time >= k or self._stay)
         )
         tunnels, paths = old_agent_restrictions(
             self.method, self.instance.grid, self._blocked, before, old, k, self._tunnels, self._stay
         )
-        change = Change(k, event.join, event.leave, self._blocked, prefix, old, tunnels, paths)
+        change = Change(k, event.join, event.leave, self._blocked, prefix, old, tunnels, paths, present)
         outcome = self.session.solve_change(change, self.deadline)
         self.time = k
         return self._record(outcome, k, before, old, len(old) + len(event.join), len(event.join))
@@ -184,7 +211,7 @@ class OnlineRun:
     # ---- execution and monitoring -----------------------------------------------------------------
 
     def _goals(self) -> dict[AgentId, Vertex]:
-        return {a.id: a.goal for a in self.instance.all_agents().values()}
+        return {a.id: a.goal for a in self._agents.values()}
 
     def _prefix(self, k: int, leaving: frozenset[AgentId]) -> Plan:
         """The executed prefix at a change at ``k`` (SPEC section 1)."""

@@ -146,9 +146,7 @@ class FastSession:
         k = change.time
         agents: list[StageAgent] = []
         joining = {j.id for j in change.join}
-        for a in self.instance.all_agents().values():
-            if a.id not in self._present_after(change):
-                continue
+        for a in change.present:
             r = change.prefix.by_agent.get(a.id)
             if r is not None and r.start_time <= k:
                 pos: Vertex | None = r.at(k)
@@ -169,10 +167,6 @@ class FastSession:
         return self._solve_stage(index, k, agents, change.prefix, deadline)
 
     # ---- one stage -----------------------------------------------------------------------------
-
-    def _present_after(self, change: Change) -> set[AgentId]:
-        """The agents admitted by time k that have not left (SPEC: leavers occupy nothing from k)."""
-        return self.instance.timeline.present_ids_at(change.time)
 
     def _stage_agent(
         self,

@@ -88,7 +88,9 @@ class Change:
     present at k, 0..k-1 for agents leaving at k. ``positions`` are the time-k vertices of the
     agents that stay; ``tunnels`` the tunnel vertices of every old agent (computed once, when it
     first became old) when the method is ``tunnels``; ``paths`` the remaining path (vertex order
-    from its time-k vertex on) of every old agent when the method is ``revise``.
+    from its time-k vertex on) of every old agent when the method is ``revise``; ``present`` the
+    agents admitted by k that have not left, whether they come from the instance or were observed
+    live.
     """
 
     time: int
@@ -99,6 +101,7 @@ class Change:
     old_agents: frozenset[AgentId]
     tunnels: dict[AgentId, frozenset[Vertex]] = field(default_factory=dict)
     paths: dict[AgentId, tuple[Vertex, ...]] = field(default_factory=dict)
+    present: tuple[Agent, ...] = ()  # every agent admitted by k that has not left (joiners too)
 
 
 class Session(Protocol):
