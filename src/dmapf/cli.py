@@ -600,16 +600,22 @@ def bench_mapf_command(
 @click.option("--tplp", type=click.Path(file_okay=False, path_type=Path), help="The authors' folder.")
 @click.option("--groups", default="1", show_default=True, help="Empty-grid groups.")
 @click.option("--methods", default="Replan,R&A,TG_W0,TC_W0", show_default=True)
+@click.option("--instances", default="1,2,3,4,5", show_default=True, help="Instance numbers (setups).")
 @click.option("--timeout", type=float, default=200.0, show_default=True, help="Seconds per run.")
 @friendly
-def bench_dmapf_command(tplp: Path | None, groups: str, methods: str, timeout: float) -> None:
+def bench_dmapf_command(tplp: Path | None, groups: str, methods: str, instances: str, timeout: float) -> None:
     """Every stage of the authors' experiment-1 instances: each method against its paper formulation."""
     from dmapf.experiments.bench import compare, header, line, summary
     from dmapf.experiments.worker import method_spec
     from dmapf.io import load_instance
 
     wanted = {f"g{g.strip()}" for g in groups.split(",") if g.strip()}
-    files_ = [p for p in _converted(_tplp_dir(tplp), "instance") if p.stem.split("-")[0] in wanted]
+    numbers = {f"instance{n.strip()}" for n in instances.split(",") if n.strip()}
+    files_ = [
+        p
+        for p in _converted(_tplp_dir(tplp), "instance")
+        if p.stem.split("-")[0] in wanted and p.stem.split("-")[1] in numbers
+    ]
     specs = [method_spec(m.strip()) for m in methods.split(",") if m.strip()]
     rows = []
     for text in header():

@@ -327,47 +327,61 @@ class FastSession:
             reason = why or f"the lower bound {lb} on the makespan exceeds the horizon cap {cap}"
             return StageOutcome(Status.UNSAT, None, stats, message=reason)
         ctl.add(f"facts{s}", [], self._stage_facts(s, k, agents, prefix))
-        S = clingo.Number(s)
-        parts = [(f"facts{s}", []), ("stage", [S])]
-        h = lb
+        ctlx.ground(ctl, [(f"facts{s}", []), ("stage", [clingo.Number(s)])], stats)
         min_dist = min(sa.dgoal[sa.graph.begin] for sa in agents)
-        delay = self._first_delay()
-        while True:
+        search = _HorizonSearch(lb, cap)
+        plans: dict[int, Plan] = {}
+        while (h := search.next()) is not None:
             full = h - k - min_dist  # a delay bound this large cuts nothing
-            d = min(delay, full)
-            self._attempt += 1
-            parts.append(("step", [S, clingo.Number(self._attempt), clingo.Number(h), clingo.Number(d)]))
-            if ctlx.expired(deadline):
-                stats.total_s = time.perf_counter() - started
-                return StageOutcome(Status.TIMEOUT, None, stats, message=f"timed out at horizon {h}")
-            ctlx.ground(ctl, parts, stats)
-            query = clingo.Function("query", [S, clingo.Number(self._attempt)])
-            ctl.assign_external(query, True)
-            self._query = query
-            status, symbols = ctlx.solve(ctl, deadline, stats)
-            if not stats.horizons or stats.horizons[-1] != h:
-                stats.horizons.append(h)
+            status = Status.UNSAT
+            for d in self._delays(full):
+                if ctlx.expired(deadline):
+                    status = Status.TIMEOUT
+                    break
+                status, symbols = self._attempt_at(s, h, d, deadline, stats)
+                if status is Status.OK:
+                    plans[h] = self._merge(prefix, self._decode(s, symbols), k, h)
+                if status is not Status.UNSAT:
+                    break
             if status is Status.TIMEOUT:
                 stats.total_s = time.perf_counter() - started
                 return StageOutcome(Status.TIMEOUT, None, stats, message=f"timed out at horizon {h}")
-            if status is Status.OK:
-                plan = self._merge(prefix, self._decode(s, symbols), k, h)
-                stats.total_s = time.perf_counter() - started
-                msg = ""
-                if self.settings.objective is not Objective.MAKESPAN and ctlx.expired(deadline):
-                    msg = "timed out while optimising the cost: the best plan found is returned"
-                return StageOutcome(Status.OK, plan, stats, makespan=h, message=msg)
-            ctl.release_external(query)
+            search.record(h, status is Status.OK)
+        stats.total_s = time.perf_counter() - started
+        if search.best is None:
+            return StageOutcome(Status.UNSAT, None, stats, message=f"no plan with a makespan up to {cap}")
+        msg = ""
+        if self.settings.objective is not Objective.MAKESPAN and ctlx.expired(deadline):
+            msg = "timed out while optimising the cost: the best plan found is returned"
+        return StageOutcome(Status.OK, plans[search.best], stats, makespan=search.best, message=msg)
+
+    def _delays(self, full: int) -> list[int]:
+        """The delay bounds tried at one horizon, the last one cutting nothing.
+
+        A horizon that has a plan usually has one with small delays, found on a small ground
+        program; proving that a horizon has none needs the full window, so after the first small
+        bound the search goes straight to it.
+        """
+        first = self._first_delay()
+        return [first, full] if first < full else [full]
+
+    def _attempt_at(
+        self, s: int, h: int, d: int, deadline: float | None, stats: SolveStats
+    ) -> tuple[Status, list[clingo.Symbol]]:
+        """Ground and solve stage ``s`` at horizon ``h`` with delay bound ``d`` (a new copy)."""
+        ctl = self.control
+        if self._query is not None:
+            ctl.release_external(self._query)
             self._query = None
-            parts = []
-            if d < full:
-                delay = 2 * max(delay, 1)  # the same horizon, with more room for detours
-                continue
-            if h >= cap:
-                stats.total_s = time.perf_counter() - started
-                return StageOutcome(Status.UNSAT, None, stats, message=f"no plan with a makespan up to {cap}")
-            h += 1
-            delay = self._first_delay()
+        self._attempt += 1
+        a = clingo.Number(self._attempt)
+        ctlx.ground(ctl, [("step", [clingo.Number(s), a, clingo.Number(h), clingo.Number(d)])], stats)
+        query = clingo.Function("query", [clingo.Number(s), a])
+        ctl.assign_external(query, True)
+        self._query = query
+        if h not in stats.horizons:
+            stats.horizons.append(h)
+        return ctlx.solve(ctl, deadline, stats)
 
     def _first_delay(self) -> int:
         """The first delay bound tried at a horizon; costs other than the makespan need all plans."""
@@ -415,6 +429,34 @@ class FastSession:
                 start = before.start_time
             travs[a] = Traversal(a, start, head + tuple(inside.values()))
         return Plan.of(travs.values())
+
+
+class _HorizonSearch:
+    """The least horizon in [lb, cap] with a plan, knowing that a plan at h gives one at h+1
+    (every agent waits once more, at its goal or gone): galloping up from the lower bound until a
+    plan is found, then bisecting between the largest horizon without one and the smallest with."""
+
+    def __init__(self, lb: int, cap: int) -> None:
+        self.lo = lb - 1  # the largest horizon known to have no plan
+        self.best: int | None = None  # the smallest horizon known to have one
+        self.cap = cap
+        self.step = 1
+
+    def next(self) -> int | None:
+        if self.best is None:
+            h = min(self.lo + self.step, self.cap)
+            return h if h > self.lo else None
+        if self.best - self.lo <= 1:
+            return None
+        return (self.lo + self.best) // 2
+
+    def record(self, h: int, found: bool) -> None:
+        if found:
+            self.best = h if self.best is None else min(self.best, h)
+        else:
+            self.lo = max(self.lo, h)
+            if self.best is None:
+                self.step *= 2
 
 
 def _home_since(r: Traversal, goal: Vertex, k: int) -> int | None:

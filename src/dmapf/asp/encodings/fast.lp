@@ -12,8 +12,8 @@
 %  * an attempt may also bound each agent's delay: cells with dstart + dgoal <= dist + d only,
 %    at times by which the agent can still reach its goal by K + dist + d (dist = its shortest
 %    distance to its goal), after which it waits there. A plan found so is a plan; the driver
-%    raises d up to the horizon's full slack before it concludes that horizon h has no plan, and
-%    at the stage's lower bound the first plan found is makespan-optimal whatever d was.
+%    grounds the horizon's full window (a d that cuts nothing) before it concludes that horizon h
+%    has no plan, and returns the plan of the least horizon that has one.
 %    (A band-incremental variant that shared layers across horizons re-grounded its conflict
 %    aggregates over ever-growing domains and was slower: see docs/benchmarks.md.)
 %  * positions need no "exactly one per time" rule: from each position exactly one move (or
