@@ -40,6 +40,14 @@ def fmt(x: float | None) -> str:
     return "-" if x is None else f"{x:.2f}"
 
 
+def status(run: list[dict[str, Any]]) -> str:
+    """A run's status; ``refused`` for a join on an occupied vertex (SPEC section 1)."""
+    st = str(run[0].get("run_status"))
+    if st == "error" and "cannot appear" in str(run[0].get("run_message")):
+        return "refused"
+    return st
+
+
 def stage_makespans(runs: dict, file: str, n: int, methods: list[str]) -> str:
     """Our makespan of stage n: one number if all methods that reached it agree."""
     vals: dict[str, Any] = {}
@@ -48,7 +56,7 @@ def stage_makespans(runs: dict, file: str, n: int, methods: list[str]) -> str:
             if r.get("stage") == n and r.get("status") == "ok":
                 vals[m] = r.get("makespan")
     if not vals:
-        statuses = {runs[(file, m)][0].get("run_status") for m in methods if (file, m) in runs}
+        statuses = {status(runs[(file, m)]) for m in methods if (file, m) in runs}
         return "/".join(sorted(str(s) for s in statuses)) if statuses else "not run"
     distinct = sorted(set(vals.values()))
     if len(distinct) == 1:
@@ -63,8 +71,8 @@ def stage_total(runs: dict, file: str, m: str, n: int) -> str:
     for r in run:
         if r.get("stage") == n:
             return fmt(r.get("total_s")) if r.get("status") == "ok" else str(r.get("status"))
-    st = run[0].get("run_status")
-    return "ok?" if st == "ok" else str(st)
+    st = status(run)
+    return "ok?" if st == "ok" else st
 
 
 def exp1_tables(results: dict[str, list[dict[str, Any]]]) -> list[str]:
@@ -75,8 +83,12 @@ def exp1_tables(results: dict[str, list[dict[str, Any]]]) -> list[str]:
         rows = [p for p in paper if p["group"] == g]
         out += [f"#### Group {g}", ""]
         encs = list(runs)
-        head = ["Instance", "k", "new", "paper Mkspn", *(f"{e} Mkspn" for e in encs)]
-        head += [f"{m} (paper / {' / '.join(encs)})" for m in EXP1_METHODS]
+        if not any(str(run[0].get("group")) == f"g{g}" for e in encs for run in runs[e].values()):
+            out += ["Not run.", ""]
+            continue
+        show = {"fast": "fast", "paper": "paper-enc"}
+        head = ["Instance", "k", "new", "TPLP Mkspn", *(f"{show.get(e, e)} Mkspn" for e in encs)]
+        head += [f"{m} (TPLP / {' / '.join(show.get(e, e) for e in encs)})" for m in EXP1_METHODS]
         out += ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
         for p in rows:
             inst = p["instance"]
@@ -107,6 +119,23 @@ def exp1_tables(results: dict[str, list[dict[str, Any]]]) -> list[str]:
                 tcells.append(" / ".join(parts))
             out.append("| " + " | ".join([inst, str(p["k"]), str(p["new"]), str(p["makespan"]), *cells, *tcells]) + " |")
         out.append("")
+    return out
+
+
+def bases_table(folder: Path) -> list[str]:
+    """Standalone MAPF solves of the ten bases (``dmapf solve --stats``) next to the paper's stage 0."""
+    import json
+
+    paper = [p for p in paper_exp1(PAPER.read_text(encoding="utf-8")) if p["k"] == 0]
+    out = ["| Group | Base | TPLP Mkspn | dmapf fast Mkspn | TPLP Replan total s | dmapf fast total s |"]
+    out.append("|---|---|---|---|---|---|")
+    for p in paper:
+        f = folder / f"g{p['group']}-base{p['instance'][-1]}.stats.json"
+        st = json.loads(f.read_text(encoding="utf-8"))[0] if f.is_file() else {}
+        out.append(
+            f"| {p['group']} | {p['instance']} | {p['makespan']} | {st.get('makespan', '-')} | "
+            f"{fmt(p['times']['Replan'][0])} | {fmt(st.get('total_s'))} |"
+        )
     return out
 
 
@@ -154,6 +183,8 @@ def paired_ratio(fast: list[dict[str, Any]], paper: list[dict[str, Any]], experi
 def main(argv: list[str]) -> None:
     by_exp: dict[str, dict[str, list[dict[str, Any]]]] = defaultdict(dict)
     for folder in argv:
+        if not (Path(folder) / "results.jsonl").is_file():
+            continue
         recs = load(folder)
         if not recs:
             continue
@@ -161,6 +192,9 @@ def main(argv: list[str]) -> None:
         enc = recs[0]["encoding"]
         by_exp[exp][enc] = recs
     out: list[str] = []
+    bases = Path("results/bases")
+    if bases.is_dir():
+        out += ["### MAPF bases (stage 0), standalone solves", ""] + bases_table(bases) + [""]
     if "exp1" in by_exp:
         out += ["### Experiment 1 per stage", ""]
         out += exp1_tables(by_exp["exp1"])

@@ -359,11 +359,11 @@ class FastSession:
         """The delay bounds tried at one horizon, the last one cutting nothing.
 
         A horizon that has a plan usually has one with small delays, found on a small ground
-        program; proving that a horizon has none needs the full window, so after the first small
-        bound the search goes straight to it.
+        program; proving that a horizon has none needs the full window, so after two small
+        bounds the search goes straight to it.
         """
         first = self._first_delay()
-        return [first, full] if first < full else [full]
+        return [d for d in (first, 2 * first) if d < full] + [full]
 
     def _attempt_at(
         self, s: int, h: int, d: int, deadline: float | None, stats: SolveStats

@@ -1,0 +1,248 @@
+"""``dmapf solve`` (SPEC section 3): the files it writes, its exit codes and its one-line errors."""
+
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+from pathlib import Path
+from typing import Any
+
+import pytest
+from click.testing import CliRunner, Result
+
+from dmapf.cli import main
+from dmapf.io import load_instance, load_plan
+from dmapf.model import Instance
+from dmapf.validate import validate
+
+RECORD_KEYS = {
+    "stage",
+    "time",
+    "method",
+    "makespan",
+    "ground_s",
+    "solve_s",
+    "total_s",
+    "plan_changes",
+    "path_changes",
+}
+
+# a 5x4 grid, three agents, a join at 1 and an obstacle change and a leave at 3
+INSTANCE: dict[str, Any] = {
+    "grid": {"rows": [".....", ".@...", ".....", "....."]},
+    "agents": [
+        {"id": 1, "start": [0, 0], "goal": [4, 3]},
+        {"id": 2, "start": [4, 0], "goal": [0, 3]},
+        {"id": 3, "start": [2, 0], "goal": [2, 3]},
+    ],
+    "events": [
+        # [4, 3] and [1, 1] cannot be occupied at these times: 1 step from a start at most
+        {"time": 1, "join": [{"id": 4, "start": [0, 3], "goal": [4, 0]}]},
+        {"time": 3, "leave": [3], "remove_obstacles": [[1, 1]]},
+    ],
+}
+
+
+def write(path: Path, data: dict[str, Any]) -> Path:
+    path.write_text(json.dumps(data), encoding="utf-8")
+    return path
+
+
+def invoke(*args: str | Path) -> Result:
+    return CliRunner().invoke(main, [str(a) for a in args])
+
+
+def one_line_error(result: Result, code: int, *words: str) -> str:
+    assert result.exit_code == code, (result.output, result.stderr)
+    assert result.exception is None or isinstance(result.exception, SystemExit), result.exception
+    lines = result.stderr.strip().splitlines()
+    assert len(lines) == 1, result.stderr
+    assert "Traceback" not in result.output
+    for w in words:
+        assert w in lines[0], lines[0]
+    return lines[0]
+
+
+def valid(instance: Instance, plan_path: Path) -> None:
+    report = validate(instance, load_plan(plan_path))
+    assert report.ok, report.violations
+
+
+@pytest.mark.parametrize(
+    "args",
+    [
+        ["--method", "replan"],
+        ["--method", "revise"],
+        ["--method", "tunnels", "--tunnels", "tc", "--width", "1"],
+    ],
+    ids=["replan", "revise", "tc1"],
+)
+def test_solve_writes_plan_stats_and_trace(tmp_path: Path, args: list[str]) -> None:
+    inst_path = write(tmp_path / "inst.json", INSTANCE)
+    plan_path, stats_path, trace = tmp_path / "plan.json", tmp_path / "stats.json", tmp_path / "trace"
+    result = invoke("solve", inst_path, "-o", plan_path, "--stats", stats_path, "--trace", trace, *args)
+    assert result.exit_code == 0, (result.output, result.stderr)
+    assert "solved: makespan" in result.output
+    instance = load_instance(inst_path)
+
+    plan = json.loads(plan_path.read_text())
+    assert {"agents", "makespan", "soc", "sop"} <= set(plan)
+    assert sorted(a["id"] for a in plan["agents"]) == [1, 2, 3, 4]
+    for a in plan["agents"]:
+        assert {"id", "start_time", "path"} <= set(a)
+        assert all(isinstance(v, list) and len(v) == 2 for v in a["path"])
+    valid(instance, plan_path)
+    report = validate(instance, load_plan(plan_path))
+    assert (plan["makespan"], plan["soc"], plan["sop"]) == (
+        report.costs.makespan,
+        report.costs.soc,
+        report.costs.sop,
+    )
+    checked = invoke("validate", inst_path, plan_path)
+    assert checked.exit_code == 0, checked.output
+    assert checked.output.startswith("valid:")
+
+    stats = json.loads(stats_path.read_text())
+    assert isinstance(stats, list) and [r["stage"] for r in stats] == [0, 1, 2]
+    assert [r["time"] for r in stats] == [0, 1, 3]
+    for r in stats:
+        assert set(r) >= RECORD_KEYS
+        assert r["total_s"] >= 0 and r["ground_s"] >= 0 and r["solve_s"] >= 0
+    assert stats[0]["plan_changes"] is None and stats[0]["method"] == "MAPF"
+    assert all(isinstance(r["plan_changes"], int) and isinstance(r["path_changes"], int) for r in stats[1:])
+    assert stats[-1]["makespan"] == plan["makespan"]
+    if args[1] != "replan":
+        assert all(r["path_changes"] == 0 for r in stats[1:] if "--width" not in args)
+
+    stages = sorted(trace.glob("stage-*.json"))
+    assert [p.name for p in stages] == ["stage-0.json", "stage-1.json", "stage-2.json"]
+    for n, p in enumerate(stages):
+        data = json.loads(p.read_text())
+        assert {"agents", "makespan", "soc", "sop"} <= set(data)
+        upto = dict(INSTANCE, events=INSTANCE["events"][:n])
+        valid(load_instance(write(tmp_path / f"upto-{n}.json", upto)), p)
+
+
+def test_solve_in_a_real_process(tmp_path: Path) -> None:
+    inst_path = write(tmp_path / "inst.json", INSTANCE)
+    plan_path = tmp_path / "out" / "plan.json"
+    exe = Path(sys.executable).parent / "dmapf"
+    done = subprocess.run(
+        [str(exe), "solve", str(inst_path), "-o", str(plan_path), "--method", "tunnels", "--width", "0"],
+        capture_output=True,
+        text=True,
+        timeout=120,
+    )
+    assert done.returncode == 0, done.stderr
+    valid(load_instance(inst_path), plan_path)
+    checked = subprocess.run(
+        [str(exe), "validate", str(inst_path), str(plan_path)], capture_output=True, text=True, timeout=120
+    )
+    assert checked.returncode == 0 and checked.stdout.startswith("valid:"), checked.stdout
+
+
+def test_unsolvable_exits_1(tmp_path: Path) -> None:
+    inst_path = write(
+        tmp_path / "inst.json",
+        {"grid": {"rows": ["..@.."]}, "agents": [{"id": 1, "start": [0, 0], "goal": [4, 0]}]},
+    )
+    plan_path = tmp_path / "plan.json"
+    line = one_line_error(invoke("solve", inst_path, "-o", plan_path), 1, "unsat", "agent 1")
+    assert "cannot reach its goal" in line
+    assert not plan_path.exists()
+
+
+def test_timeout_exits_1(tmp_path: Path) -> None:
+    # a corridor swap: unsolvable, and no cheap reason tells so
+    swap = {
+        "grid": {"rows": ["......"]},
+        "agents": [{"id": 1, "start": [0, 0], "goal": [5, 0]}, {"id": 2, "start": [5, 0], "goal": [0, 0]}],
+    }
+    inst_path = write(tmp_path / "inst.json", swap)
+    one_line_error(invoke("solve", inst_path, "--timeout", "0.3"), 1, "timeout")
+
+
+def test_stats_and_trace_are_written_when_a_later_stage_fails(tmp_path: Path) -> None:
+    # the obstacle at 1 walls agent 2 off from its goal: stage 0 solved, stage 1 unsat
+    data = {
+        "grid": {"rows": ["....."]},
+        "agents": [{"id": 1, "start": [4, 0], "goal": [4, 0]}, {"id": 2, "start": [0, 0], "goal": [3, 0]}],
+        "events": [{"time": 1, "add_obstacles": [[2, 0]]}],
+    }
+    inst_path = write(tmp_path / "inst.json", data)
+    stats_path, trace = tmp_path / "stats.json", tmp_path / "trace"
+    result = invoke("solve", inst_path, "--stats", stats_path, "--trace", trace)
+    one_line_error(result, 1, "unsat")
+    stats = json.loads(stats_path.read_text())
+    assert [r["status"] for r in stats] == ["ok", "unsat"]
+    assert [p.name for p in trace.glob("stage-*.json")] == ["stage-0.json"]
+
+
+@pytest.mark.parametrize(
+    ("data", "words"),
+    [
+        ({"grid": {"rows": ["..."]}, "agents": "x"}, ["agents"]),
+        ({"grid": {"rows": ["..."]}, "agents": [{"id": 1, "start": [0, 0]}]}, ["goal"]),
+        ({"grid": {"rows": ["..."]}, "agents": [{"id": 1, "start": [5, 0], "goal": [0, 0]}]}, ["outside"]),
+        (
+            {
+                "grid": {"rows": ["..."]},
+                "agents": [{"id": 1, "start": [0, 0], "goal": [2, 0]}],
+                "events": [{"time": 1, "leave": [9]}],
+            },
+            ["agent 9"],
+        ),
+    ],
+    ids=["agents-not-a-list", "missing-goal", "off-map", "unknown-leaver"],
+)
+def test_malformed_instance_exits_2(tmp_path: Path, data: dict[str, Any], words: list[str]) -> None:
+    inst_path = write(tmp_path / "bad.json", data)
+    one_line_error(invoke("solve", inst_path), 2, "bad.json", *words)
+
+
+def test_missing_file_exits_2(tmp_path: Path) -> None:
+    one_line_error(invoke("solve", tmp_path / "nowhere.yaml"), 2, "nowhere.yaml")
+
+
+def test_negative_width_exits_2(tmp_path: Path) -> None:
+    inst_path = write(tmp_path / "inst.json", INSTANCE)
+    one_line_error(invoke("solve", inst_path, "--method", "tunnels", "--width", "-1"), 2, "--width")
+
+
+def test_event_that_cannot_be_honoured_exits_2(tmp_path: Path) -> None:
+    # agent 1 stays on its start (its goal) for ever: an obstacle on it at time 1 is refused
+    data = {
+        "grid": {"rows": ["...."]},
+        "agents": [{"id": 1, "start": [0, 0], "goal": [0, 0]}, {"id": 2, "start": [3, 0], "goal": [2, 0]}],
+        "events": [{"time": 1, "add_obstacles": [[0, 0]]}],
+    }
+    inst_path = write(tmp_path / "inst.json", data)
+    one_line_error(invoke("solve", inst_path), 2, "events[0]", "[0, 0]", "agent 1")
+
+
+def test_paper_encoding_refuses_unsupported_features(tmp_path: Path) -> None:
+    data = dict(INSTANCE, settings={"at_goal": "vanish"})
+    inst_path = write(tmp_path / "inst.json", data)
+    one_line_error(invoke("solve", inst_path, "--encoding", "paper"), 2, "paper encoding", "vanish")
+    leaving = write(tmp_path / "leave.json", INSTANCE)  # its second event has a leave
+    one_line_error(invoke("solve", leaving, "--encoding", "paper"), 2, "leaving agents")
+
+
+def test_refuses_to_overwrite_without_force(tmp_path: Path) -> None:
+    inst_path = write(tmp_path / "inst.json", INSTANCE)
+    plan_path = tmp_path / "plan.json"
+    plan_path.write_text("keep me", encoding="utf-8")
+    one_line_error(invoke("solve", inst_path, "-o", plan_path), 2, "plan.json", "--force")
+    assert plan_path.read_text() == "keep me"
+    stats_path = tmp_path / "stats.json"
+    stats_path.write_text("keep me too", encoding="utf-8")
+    one_line_error(invoke("solve", inst_path, "--stats", stats_path), 2, "stats.json", "--force")
+    trace = tmp_path / "trace"
+    trace.mkdir()
+    (trace / "stage-0.json").write_text("{}", encoding="utf-8")
+    one_line_error(invoke("solve", inst_path, "--trace", trace), 2, "trace", "--force")
+    one_line_error(invoke("solve", inst_path, "-o", inst_path, "--force"), 2, "overwrite the instance")
+    forced = invoke("solve", inst_path, "-o", plan_path, "--force")
+    assert forced.exit_code == 0, forced.stderr
+    valid(load_instance(inst_path), plan_path)
