@@ -33,11 +33,13 @@ from dmapf.asp.session import (
     TunnelImpl,
 )
 from dmapf.costs import cost_l, cost_p
+from dmapf.methods.tunnels import tunnel_vertices
 from dmapf.model import Agent, AgentId, AtGoal, AtStart, Instance, Objective, Plan, Traversal, Vertex
 
 Node = tuple[str, int]  # ("v", vertex id) | ("p", path index) | ("o", 0)
 OUT: Node = ("o", 0)
 FIRST_DELAY = 2
+NARROW = 2  # width of the corridor around old agents' paths tried first after a change
 
 
 @dataclass
@@ -104,6 +106,7 @@ class FastSession:
         self._stage: _Stage | None = None
         self._query: clingo.Symbol | None = None
         self._attempt = 0  # numbers the step(s,a,h,d) parts of the whole run
+        self._last_plan: Plan | None = None  # the plan of the last stage solved
         self._base_stats = SolveStats()
         self._ground_base()
 
@@ -334,11 +337,11 @@ class FastSession:
         while (h := search.next()) is not None:
             full = h - k - min_dist  # a delay bound this large cuts nothing
             status = Status.UNSAT
-            for d in self._delays(full):
+            for d, narrow in self._attempts(full, s, agents):
                 if ctlx.expired(deadline):
                     status = Status.TIMEOUT
                     break
-                status, symbols = self._attempt_at(s, h, d, deadline, stats)
+                status, symbols = self._attempt_at(s, h, d, narrow, deadline, stats)
                 if status is Status.OK:
                     plans[h] = self._merge(prefix, self._decode(s, symbols), k, h)
                 if status is not Status.UNSAT:
@@ -347,6 +350,8 @@ class FastSession:
                 stats.total_s = time.perf_counter() - started
                 return StageOutcome(Status.TIMEOUT, None, stats, message=f"timed out at horizon {h}")
             search.record(h, status is Status.OK)
+        if search.best is not None:
+            self._last_plan = plans[search.best]
         stats.total_s = time.perf_counter() - started
         if search.best is None:
             return StageOutcome(Status.UNSAT, None, stats, message=f"no plan with a makespan up to {cap}")
@@ -355,18 +360,44 @@ class FastSession:
             msg = "timed out while optimising the cost: the best plan found is returned"
         return StageOutcome(Status.OK, plans[search.best], stats, makespan=search.best, message=msg)
 
-    def _delays(self, full: int) -> list[int]:
-        """The delay bounds tried at one horizon, the last one cutting nothing.
+    def _attempts(
+        self, full: int, s: int, agents: list[StageAgent]
+    ) -> list[tuple[int, dict[AgentId, frozenset[Vertex]]]]:
+        """The attempts at one horizon: (delay bound, narrowed agents), the last cutting nothing.
 
         A horizon that has a plan usually has one with small delays, found on a small ground
-        program; proving that a horizon has none needs the full window, so after two small
-        bounds the search goes straight to it.
+        program; and after a change, usually one where the old agents stay near their previous
+        paths (a corridor of width NARROW around them): that is tried first. Proving that a
+        horizon has no plan needs the full window, so after two small attempts the search goes
+        straight to it. Any plan found is a plan of the method: each attempt only removes cells.
         """
         first = self._first_delay()
-        return [d for d in (first, 2 * first) if d < full] + [full]
+        tries: list[tuple[int, dict[AgentId, frozenset[Vertex]]]] = []
+        narrow = self._corridors(agents) if s > 0 and first < full else {}
+        if narrow:
+            tries.append((first, narrow))
+        tries += [(d, {}) for d in (first, 2 * first) if d < full][len(tries) :]
+        return [*tries, (full, {})]
+
+    def _corridors(self, agents: list[StageAgent]) -> dict[AgentId, frozenset[Vertex]]:
+        """Old agents on the grid: the vertices near their path in the plan before the change."""
+        if self._last_plan is None:
+            return {}
+        out = {}
+        for sa in agents:
+            r = self._last_plan.by_agent.get(sa.agent.id)
+            if r is not None and all(n[0] != "p" for n in sa.graph.vertex):
+                out[sa.agent.id] = tunnel_vertices(self.grid, r.vertices(), NARROW)
+        return out
 
     def _attempt_at(
-        self, s: int, h: int, d: int, deadline: float | None, stats: SolveStats
+        self,
+        s: int,
+        h: int,
+        d: int,
+        narrow: dict[AgentId, frozenset[Vertex]],
+        deadline: float | None,
+        stats: SolveStats,
     ) -> tuple[Status, list[clingo.Symbol]]:
         """Ground and solve stage ``s`` at horizon ``h`` with delay bound ``d`` (a new copy)."""
         ctl = self.control
@@ -375,7 +406,14 @@ class FastSession:
             self._query = None
         self._attempt += 1
         a = clingo.Number(self._attempt)
-        ctlx.ground(ctl, [("step", [clingo.Number(s), a, clingo.Number(h), clingo.Number(d)])], stats)
+        parts: list[ctlx.Part] = [("step", [clingo.Number(s), a, clingo.Number(h), clingo.Number(d)])]
+        if narrow:
+            n = self._attempt
+            facts = [f"narrowed({s},{n},{i})." for i in narrow]
+            facts += [f"keep({s},{n},{i},{self.vid(v)})." for i, vs in narrow.items() for v in vs]
+            ctl.add(f"narrow{n}", [], "\n".join(facts))
+            parts.append((f"narrow{n}", []))
+        ctlx.ground(ctl, parts, stats)
         query = clingo.Function("query", [clingo.Number(s), a])
         ctl.assign_external(query, True)
         self._query = query

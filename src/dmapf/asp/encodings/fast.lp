@@ -52,7 +52,10 @@ link(s,p(s,A,I),p(s,A,I+1)) :- pathnode(s,A,I,_), pathnode(s,A,I+1,_).
 end(s,a,A,K+L+d) :- dist(s,A,L), stagetime(s,K), K+L+d < h.
 end(s,a,A,h) :- dist(s,A,L), stagetime(s,K), K+L+d >= h.
 cell(s,a,A,N,T) :- dstart(s,A,N,S), dgoal(s,A,N,D), dist(s,A,L), S+D <= L+d, end(s,a,A,E),
-                   stagetime(s,K), T = K+S..E-D.
+                   stagetime(s,K), T = K+S..E-D, not narrowed(s,a,A).
+% a narrowed attempt keeps an old agent near its previous path (keep/4 facts of the attempt)
+cell(s,a,A,N,T) :- narrowed(s,a,A), keep(s,a,A,N), dstart(s,A,N,S), dgoal(s,A,N,D), dist(s,A,L),
+                   S+D <= L+d, end(s,a,A,E), stagetime(s,K), T = K+S..E-D.
 cell(s,a,A,N,T) :- stay, goal(s,A,N), dist(s,A,L), stagetime(s,K), T = K+L..h.
 
 % the start position at the stage's time; then from every position one move (or wait) to a
