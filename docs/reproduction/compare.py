@@ -18,10 +18,11 @@ from statistics import median
 from typing import Any
 
 sys.path.insert(0, str(Path(__file__).parent))
-from paper_tables import PAPER, exp1 as paper_exp1  # noqa: E402
+from paper_tables import PAPER
+from paper_tables import exp1 as paper_exp1
 
-from dmapf.experiments.report import runs_of  # noqa: E402
-from dmapf.experiments.runner import read_results  # noqa: E402
+from dmapf.experiments.report import runs_of
+from dmapf.experiments.runner import read_results
 
 EXP1_METHODS = ["Replan", "R&A", "TG_W0", "TG_W20", "TC_W0", "TC_W20"]
 EXP2_METHODS = ["Replan", "TC_W0", "TC_W2", "TC_W5", "TG_W0", "TG_W2", "TG_W5"]
@@ -117,7 +118,11 @@ def exp1_tables(results: dict[str, list[dict[str, Any]]]) -> list[str]:
                     f = (oks or fs or [None])[0]
                     parts.append(stage_total(runs[e], f, m, n) if f else "·")
                 tcells.append(" / ".join(parts))
-            out.append("| " + " | ".join([inst, str(p["k"]), str(p["new"]), str(p["makespan"]), *cells, *tcells]) + " |")
+            out.append(
+                "| "
+                + " | ".join([inst, str(p["k"]), str(p["new"]), str(p["makespan"]), *cells, *tcells])
+                + " |"
+            )
         out.append("")
     return out
 
@@ -169,7 +174,9 @@ def paired_ratio(fast: list[dict[str, Any]], paper: list[dict[str, Any]], experi
         tb, ta = run_total(run), run_total(a.get(key, []))
         if tb is not None and ta is not None and ta > 0:
             by_m[key[1]].append((ta, tb))
-    out = ["| method | pairs | fast total s (sum) | paper total s (sum) | ratio paper/fast (median of pairs) |"]
+    out = [
+        "| method | pairs | fast total s (sum) | paper total s (sum) | ratio paper/fast (median of pairs) |"
+    ]
     out.append("|---|---|---|---|---|")
     for m, pairs in sorted(by_m.items()):
         ratios = [tb / ta for ta, tb in pairs]

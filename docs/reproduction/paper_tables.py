@@ -11,7 +11,9 @@ import sys
 from pathlib import Path
 
 PAPER = Path("/work/shared/paper/dmapf-multishot-asp-tunnels.tex")
-ROW = re.compile(r"\\centering k=(\d+) (\d+)~agents\}&\s*\\multirow\{3\}\{[^}]*\}\{\\centering (\d+)\}\s*&(.*?)\\\\")
+ROW = re.compile(
+    r"\\centering k=(\d+) (\d+)~agents\}&\s*\\multirow\{3\}\{[^}]*\}\{\\centering (\d+)\}\s*&(.*?)\\\\"
+)
 NAME = re.compile(r"\\centering (Base-\d|Instance-\d)")
 
 
@@ -46,12 +48,16 @@ def exp1(tex: str) -> list[dict]:
             totals = _nums(m.group(4))
             solve = _nums(lines[i + 1].rstrip("\\ ").split("\\\\")[0])
             ground = _nums(lines[i + 2].split("\\\\")[0])
-            times = {
-                meth: (totals[j], solve[j], ground[j]) for j, meth in enumerate(methods)
-            }
+            times = {meth: (totals[j], solve[j], ground[j]) for j, meth in enumerate(methods)}
             out.append(
-                {"group": g, "instance": name, "k": int(m.group(1)), "new": int(m.group(2)),
-                 "makespan": int(m.group(3)), "times": times}
+                {
+                    "group": g,
+                    "instance": name,
+                    "k": int(m.group(1)),
+                    "new": int(m.group(2)),
+                    "makespan": int(m.group(3)),
+                    "times": times,
+                }
             )
     return out
 

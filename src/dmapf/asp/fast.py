@@ -33,6 +33,7 @@ from dmapf.asp.session import (
     TunnelImpl,
 )
 from dmapf.costs import cost_l, cost_p
+from dmapf.errors import SolverError
 from dmapf.methods.tunnels import tunnel_vertices
 from dmapf.model import Agent, AgentId, AtGoal, AtStart, Instance, Objective, Plan, Traversal, Vertex
 
@@ -343,7 +344,11 @@ class FastSession:
                     break
                 status, symbols = self._attempt_at(s, h, d, narrow, deadline, stats)
                 if status is Status.OK:
-                    plans[h] = self._merge(prefix, self._decode(s, symbols), k, h)
+                    positions = self._decode(s, symbols)
+                    missing = [sa.agent.id for sa in agents if not positions.get(sa.agent.id)]
+                    if missing:  # a broken encoding, never an answer
+                        raise SolverError(f"the model has no positions for agents {missing}")
+                    plans[h] = self._merge(prefix, positions, k, h)
                 if status is not Status.UNSAT:
                     break
             if status is Status.TIMEOUT:

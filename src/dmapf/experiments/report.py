@@ -347,19 +347,24 @@ def plot(records: list[Record], png: Path, svg: Path) -> None:
         limit = max((r.get("timeout") or 0.0 for r in records if r.get("experiment") == exp), default=0.0)
         for j, m in enumerate(methods):
             xs, ground, solve, hatched = [], [], [], []
+            labels: list[tuple[float, float, str]] = []
             for i, c in enumerate(cats):
                 runs = cats[c].get(m, [])
                 if not runs:
                     continue
-                g, s, _, _, failed = averages(runs)
+                g, s, _, ok, failed = averages(runs)
                 xs.append(i + (j - (len(methods) - 1) / 2) * width)
-                if failed:
+                timed_out = any(not finished(r) and r and r[0].get("run_status") == TIMEOUT for r in runs)
+                if timed_out or not ok:
+                    # a timeout bounds the mean from below only at the limit; crashes have no time at all
                     ground.append(0.0)
                     solve.append(0.0)
-                    hatched.append((xs[-1], limit or g + s, failure_label(runs)))
+                    hatched.append((xs[-1], (limit or g + s) if timed_out else 0.0, failure_label(runs)))
                 else:
                     ground.append(g)
                     solve.append(s)
+                    if failed:  # the mean of the finished runs; the others crashed or were refused
+                        labels.append((xs[-1], g + s, failure_label(runs, counts=True)))
             colour = f"C{j % 10}"
             ax.bar(xs, ground, width, color=colour, label=f"{m} ground", edgecolor="black", linewidth=0.3)
             ax.bar(
@@ -367,6 +372,8 @@ def plot(records: list[Record], png: Path, svg: Path) -> None:
             )
             for x, h, label in hatched:
                 ax.bar([x], [h], width, color="white", edgecolor=colour, hatch="//")
+                ax.text(x, h, label, rotation=90, ha="center", va="bottom", fontsize=7)
+            for x, h, label in labels:
                 ax.text(x, h, label, rotation=90, ha="center", va="bottom", fontsize=7)
         ax.set_xticks(range(len(cats)))
         ax.set_xticklabels([f"Setup {c}" if exp == "exp1" else c for c in cats])
