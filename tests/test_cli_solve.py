@@ -109,7 +109,7 @@ def test_solve_writes_plan_stats_and_trace(tmp_path: Path, args: list[str]) -> N
     for r in stats:
         assert set(r) >= RECORD_KEYS
         assert r["total_s"] >= 0 and r["ground_s"] >= 0 and r["solve_s"] >= 0
-    assert stats[0]["plan_changes"] is None and stats[0]["method"] == "MAPF"
+    assert stats[0]["plan_changes"] is None and stats[0]["label"] == "MAPF"
     assert all(isinstance(r["plan_changes"], int) and isinstance(r["path_changes"], int) for r in stats[1:])
     assert stats[-1]["makespan"] == plan["makespan"]
     if args[1] != "replan":

@@ -109,7 +109,7 @@ def test_mapf_optimal_makespan(name: str) -> None:
     result = ok(instance(rows, agents))
     assert result.costs is not None and result.costs.makespan == makespan
     assert result.stages[0].makespan == makespan
-    assert result.stages[0].method == "MAPF"
+    assert result.stages[0].label == "MAPF"
 
 
 def test_corridor_swap_is_unsat_up_to_the_cap() -> None:

@@ -36,6 +36,9 @@ def friendly(func: F) -> F:
             return func(*args, **kwargs)
         except BadInput as e:
             fail(f"error: {e}")
+        except BrokenPipeError:  # the reader went away (`dmapf ... | head`): nothing to report
+            sys.stderr.close()
+            sys.exit(EXIT_OK)
         except OSError as e:
             name = e.filename if e.filename is not None else ""
             fail(f"error: {name}: {e.strerror or e}")
@@ -168,7 +171,7 @@ def _method_spec(method: str, tunnels: str, width: int, metric: str) -> Any:
 
 
 def _stage_line(rec: Any) -> str:
-    head = f"stage {rec.stage} at time {rec.time} ({rec.method}): {rec.status}"
+    head = f"stage {rec.stage} at time {rec.time} ({rec.label}): {rec.status}"
     if rec.status != "ok":
         return f"{head}: {rec.message}" if rec.message else head
     extra = ""

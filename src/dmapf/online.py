@@ -43,7 +43,7 @@ class StageRecord:
 
     stage: int
     time: int
-    method: str
+    method: str  # the --method of the run: replan, revise or tunnels
     status: str
     makespan: int | None
     ground_s: float
@@ -63,12 +63,14 @@ class StageRecord:
     soc: int | None = None
     sop: int | None = None
     message: str = ""
+    label: str = ""  # the paper's column name: MAPF (stage 0), Replan, R&A, TG_W2, TC_W0, ...
 
     def as_dict(self) -> dict[str, Any]:
         return {
             "stage": self.stage,
             "time": self.time,
             "method": self.method,
+            "label": self.label,
             "status": self.status,
             "makespan": self.makespan,
             "soc": self.soc,
@@ -280,7 +282,8 @@ class OnlineRun:
         rec = StageRecord(
             stage=len(self.stages),
             time=k,
-            method=self.method.label() if self.stages else "MAPF",
+            method=self.method.name.value,
+            label=self.method.label() if self.stages else "MAPF",
             status=outcome.status.value,
             makespan=None,
             ground_s=st.ground_s,

@@ -63,10 +63,10 @@ def stage_records(task: dict[str, Any]) -> list[dict[str, Any]]:
         "violations": violations,
         "costs": costs,
     }
-    # a stage's own "method" (MAPF for stage 0) must not hide the run's method
-    stages = [
-        {("stage_method" if k == "method" else k): v for k, v in s.as_dict().items()} for s in result.stages
-    ]
+    # a stage's own "method" and "label" (MAPF for stage 0) must not hide the run's method and the
+    # instance's label
+    renamed = {"method": "stage_method", "label": "stage_label"}
+    stages = [{renamed.get(k, k): v for k, v in s.as_dict().items()} for s in result.stages]
     return [{**s, **run_fields} for s in stages] or [{"stage": None, **run_fields}]
 
 
