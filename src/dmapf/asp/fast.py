@@ -139,7 +139,7 @@ class FastSession:
 
     def solve_initial(self, deadline: float | None) -> StageOutcome:
         agents = [
-            self._stage_agent(a, a.start, self.grid.obstacles, 0, None, None) for a in self.instance.agents
+            self._stage_agent(a, a.start, self.grid.obstacles, None, None) for a in self.instance.agents
         ]
         outcome = self._solve_stage(0, 0, agents, Plan(()), deadline)
         outcome.stats.ground_s += self._base_stats.ground_s
@@ -166,7 +166,7 @@ class FastSession:
             home = _home_since(r, a.goal, k) if r is not None and pos == a.goal else None
             tunnel = change.tunnels.get(a.id) if old else None
             path = change.paths.get(a.id) if old else None
-            agents.append(self._stage_agent(a, pos, change.blocked, k, tunnel, path, home))
+            agents.append(self._stage_agent(a, pos, change.blocked, tunnel, path, home))
         index = (self._stage.index + 1) if self._stage else 1
         return self._solve_stage(index, k, agents, change.prefix, deadline)
 
@@ -177,7 +177,6 @@ class FastSession:
         a: Agent,
         pos: Vertex | None,
         blocked: frozenset[Vertex],
-        k: int,
         tunnel: frozenset[Vertex] | None,
         path: tuple[Vertex, ...] | None,
         home: int | None = None,
@@ -320,7 +319,7 @@ class FastSession:
         self._stage = stage
         if not agents:
             stats.total_s = time.perf_counter() - started
-            plan = self._merge(prefix, {}, k, k)
+            plan = self._merge(prefix, {}, k)
             return StageOutcome(Status.OK, plan, stats, makespan=k)
         lb, why = self._lower_bound(k, agents)
         cap = self.max_horizon
@@ -348,7 +347,7 @@ class FastSession:
                     missing = [sa.agent.id for sa in agents if not positions.get(sa.agent.id)]
                     if missing:  # a broken encoding, never an answer
                         raise SolverError(f"the model has no positions for agents {missing}")
-                    plans[h] = self._merge(prefix, positions, k, h)
+                    plans[h] = self._merge(prefix, positions, k)
                 if status is not Status.UNSAT:
                     break
             if status is Status.TIMEOUT:
@@ -452,9 +451,7 @@ class FastSession:
             out.setdefault(a, {})[t] = v
         return out
 
-    def _merge(
-        self, prefix: Plan, positions: dict[AgentId, dict[int, Vertex | None]], k: int, h: int
-    ) -> Plan:
+    def _merge(self, prefix: Plan, positions: dict[AgentId, dict[int, Vertex | None]], k: int) -> Plan:
         """The whole plan: each agent's executed prefix (before k) joined with its new positions."""
         travs: dict[AgentId, Traversal] = {}
         for r in prefix:
