@@ -251,3 +251,25 @@ def test_resume_bookkeeping(tmp_path: Path) -> None:
         "exp1", "/x.yaml", {"file": f, "name": "g1-instance2", "instance": "Instance2"}, "Replan", "fast", 1
     )
     assert task.key in recorded(results)
+
+
+def test_a_refused_join_keeps_the_stages_before_it(tmp_path: Path) -> None:
+    """Agent 1 sits on its goal (2,0) when agent 2 should appear there: stage 0 stays recorded."""
+    from dmapf.experiments.report import stage_cell
+    from dmapf.experiments.worker import REFUSED, stage_records
+
+    inst = tmp_path / "refused.yaml"
+    inst.write_text(
+        "grid: {width: 3, height: 1, obstacles: []}\n"
+        "agents: [{id: 1, start: [0, 0], goal: [2, 0]}]\n"
+        "events: [{time: 3, join: [{id: 2, start: [2, 0], goal: [0, 0]}]}]\n",
+        encoding="utf-8",
+    )
+    records = stage_records({"path": str(inst), "method": "Replan", "encoding": "fast", "timeout": 30.0})
+    assert [r["stage"] for r in records] == [0]
+    assert records[0]["status"] == "ok" and records[0]["makespan"] == 2
+    assert records[0]["run_status"] == REFUSED
+    assert "agent 2 cannot appear on [2, 0] at time 3: agent 1 is there" in records[0]["run_message"]
+    assert "events[0].join[0].start" in records[0]["run_message"]
+    assert stage_cell(records, 1) == REFUSED
+    assert stage_cell(records, 0).count("/") == 2

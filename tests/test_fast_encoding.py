@@ -408,3 +408,19 @@ def test_fast_and_paper_agree_with_joins(method: MethodSpec) -> None:
         assert [r.makespan for r in fast.stages] == [r.makespan for r in paper.stages], f"seed {seed}"
         compared += fast.status is Status.OK
     assert compared >= 10
+
+
+def test_revise_lets_an_agent_waiting_outside_enter_on_its_path() -> None:
+    """Wait mode (found by Hypothesis): agent 4 joins at 0 and is still outside at the change at
+    1; Revise-and-Augment must let it enter at the first vertex of its path, as Replan-All does."""
+    events = (
+        Event(0, join=(Agent(4, (1, 2), (0, 2), join=0),)),
+        Event(1, join=(Agent(5, (3, 1), (2, 1), join=1),)),
+    )
+    agents = [(1, (0, 0), (1, 0)), (2, (2, 0), (0, 1)), (3, (3, 0), (1, 1))]
+    inst = instance(["....", "....", "....", "...."], agents, events, at_start=AtStart.WAIT)
+    replan = ok(inst)
+    revise = ok(inst, method=MethodSpec(MethodName.REVISE))
+    assert [r.status for r in revise.stages] == ["ok", "ok", "ok"]
+    assert revise.costs is not None and replan.costs is not None
+    assert revise.costs.makespan >= replan.costs.makespan

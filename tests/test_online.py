@@ -272,3 +272,17 @@ def test_live_api_refuses_what_cannot_be_honoured() -> None:
     with pytest.raises(BadInput, match="increasing"):
         online.observe(Event(1, leave=(2,)))
     checked(instance((Event(3, leave=(3,)),)), online.result())
+
+
+def test_a_vanished_agent_cannot_leave() -> None:
+    """Vanish mode: agent 1 is gone once at its goal (time 1), so a leave at time 3 is refused."""
+    grid = Grid(4, 1, frozenset())
+    agents = (Agent(1, (0, 0), (1, 0)), Agent(2, (3, 0), (2, 0)))
+    inst = Instance(grid, agents, (Event(3, leave=(1,)),), Settings(at_goal=AtGoal.VANISH))
+    check_instance(inst)
+    online = OnlineRun(inst, max_horizon=10)
+    online.start()
+    with pytest.raises(
+        BadInput, match="agent 1 cannot leave at time 3: it reached its goal at time 1 and vanished"
+    ):
+        online.observe(inst.events[0], 0)

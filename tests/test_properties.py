@@ -2,7 +2,8 @@
 
 Instances: a 4x4 to 6x6 grid with a few obstacles, 2-4 agents with distinct starts and goals
 connected through the free cells, and 0-2 events (joins, leaves, obstacles added or removed) at
-increasing times. Instances :func:`dmapf.model.check_instance` rejects, and runs whose events the
+increasing times; stay or vanish at goals, appear or wait at starts, following conflicts or not.
+Instances :func:`dmapf.model.check_instance` rejects, and runs whose events the
 online loop refuses (BadInput: an obstacle or a joiner on an occupied vertex), are filtered out.
 """
 
@@ -11,10 +12,11 @@ from __future__ import annotations
 from hypothesis import HealthCheck, assume, given, settings
 from hypothesis import strategies as st
 
+from dmapf.asp.fast import FastSession
 from dmapf.asp.session import MethodName, MethodSpec, Status, TunnelImpl
 from dmapf.errors import BadInput
-from dmapf.model import Agent, Event, Grid, Instance, Vertex, check_instance
-from dmapf.online import RunResult, run
+from dmapf.model import Agent, AtGoal, AtStart, Event, Grid, Instance, Settings, Vertex, check_instance
+from dmapf.online import OnlineRun, RunResult
 from dmapf.validate import validate
 
 REPLAN = MethodSpec(MethodName.REPLAN)
@@ -80,7 +82,12 @@ def instances(draw: st.DrawFn) -> Instance:
             v = draw(st.sampled_from(sorted(now_blocked)))
             now_blocked.discard(v)
             events.append(Event(t, remove_obstacles=(v,)))
-    inst = Instance(grid, agents, tuple(events))
+    settings = Settings(
+        at_goal=draw(st.sampled_from(AtGoal)),
+        at_start=draw(st.sampled_from(AtStart)),
+        following_conflicts=draw(st.booleans()),
+    )
+    inst = Instance(grid, agents, tuple(events), settings)
     try:
         check_instance(inst)
     except BadInput:
@@ -105,16 +112,24 @@ def assert_inside_first_tunnels(result: RunResult) -> None:
 
 
 def _run(inst: Instance, method: MethodSpec) -> RunResult:
+    online = OnlineRun(inst, method=method, timeout=10, max_horizon=24)
+    online.start()
     try:
-        return run(inst, method=method, timeout=10, max_horizon=24)
+        for n, event in enumerate(inst.events):
+            if online.status is not Status.OK:
+                break
+            online.observe(event, n)
     except BadInput:
         # an event the executed plan cannot honour (another method's plan may have honoured it)
         assume(False)
         raise
+    # the prioritized plan that sizes the first window must always leave a plan in it
+    assert isinstance(online.session, FastSession) and online.session.hint_misses == 0
+    return online.result()
 
 
 @settings(
-    max_examples=40,
+    max_examples=60,
     deadline=None,
     derandomize=True,
     database=None,

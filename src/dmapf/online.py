@@ -268,6 +268,13 @@ class OnlineRun:
         for j, i in enumerate(event.leave):
             if i not in self._joined or i in self._left:
                 raise BadInput(f"agent {i} cannot leave: it is not present", place=f"{where}.leave[{j}]")
+            gone = self.plan.by_agent.get(i)
+            if not self._stay and gone is not None and gone.end_time < k - 1:
+                raise BadInput(
+                    f"agent {i} cannot leave at time {k}: "
+                    f"it reached its goal at time {gone.end_time} and vanished",
+                    place=f"{where}.leave[{j}]",
+                )
 
     def _record(
         self,

@@ -2,9 +2,10 @@
 
 Every stage of an online run (the initial MAPF solve, then one per change) adds program parts
 to the same long-lived :class:`clingo.Control`: ``stage(s)`` with the stage's facts, then
-``step(s,h)`` for each horizon ``h`` from the stage's lower bound up: the pruned window of the
-stage for horizon ``h``, whose ``query(s,h)`` external is assigned for the solve at ``h`` and
-released before ``h+1`` (or before the next stage), which switches that copy off for good. The
+``step(s,a,h)`` for each attempt ``a`` at a horizon ``h`` (horizons searched from the stage's lower
+bound up): the pruned window of the stage for horizon ``h`` under the attempt's per-agent delay
+bounds, whose ``query(s,a)`` external is assigned for the attempt's solve and released before the
+next attempt (or the next stage), which switches that copy off for good. The
 prefix executed before a change is not solved again: the new stage starts from the agents'
 time-``k`` positions.
 
@@ -23,6 +24,8 @@ from dataclasses import dataclass, field
 import clingo
 
 from dmapf.asp import control as ctlx
+from dmapf.asp import prioritized
+from dmapf.asp.prioritized import Node
 from dmapf.asp.session import (
     Change,
     MethodName,
@@ -37,10 +40,10 @@ from dmapf.errors import SolverError
 from dmapf.methods.tunnels import tunnel_vertices
 from dmapf.model import Agent, AgentId, AtGoal, AtStart, Instance, Objective, Plan, Traversal, Vertex
 
-Node = tuple[str, int]  # ("v", vertex id) | ("p", path index) | ("o", 0)
 OUT: Node = ("o", 0)
 FIRST_DELAY = 2
 NARROW = 2  # width of the corridor around old agents' paths tried first after a change
+HINT_WIDTH = 1  # width of the corridor around each agent's prioritized path in the hint's window
 
 
 @dataclass
@@ -106,8 +109,9 @@ class FastSession:
             solve_conf.models = "0"  # optimise: enumerate up to the optimum
         self._stage: _Stage | None = None
         self._query: clingo.Symbol | None = None
-        self._attempt = 0  # numbers the step(s,a,h,d) parts of the whole run
+        self._attempt = 0  # numbers the step(s,a,h) parts of the whole run
         self._last_plan: Plan | None = None  # the plan of the last stage solved
+        self.hint_misses = 0  # hints whose window had no plan: a bug (the tests check it stays 0)
         self._base_stats = SolveStats()
         self._ground_base()
 
@@ -274,7 +278,8 @@ class FastSession:
             out.append(f"goal({s},{a},{self._node_term(s, a, g.goal)}).")
             if g.begin == OUT:
                 out.append(f"waitjoin({s},{a}).")
-                out.append(f"start({s},{a},{self._node_term(s, a, ('v', self.vid(sa.agent.start)))}).")
+                # where it enters: its start vertex, or the first node of its remaining path (revise)
+                out.extend(f"start({s},{a},{self._node_term(s, a, n)})." for n in g.links[OUT])
             if self.settings.at_goal is AtGoal.VANISH:
                 out.append(f"vanishgoal({s},{a},{self._node_term(s, a, g.goal)}).")
             for n, v in g.vertex.items():
@@ -332,16 +337,17 @@ class FastSession:
         ctl.add(f"facts{s}", [], self._stage_facts(s, k, agents, prefix))
         ctlx.ground(ctl, [(f"facts{s}", []), ("stage", [clingo.Number(s)])], stats)
         min_dist = min(sa.dgoal[sa.graph.begin] for sa in agents)
-        search = _HorizonSearch(lb, cap)
+        hint = self._hint(k, agents, lb, min(cap, lb + max(8, (lb - k) // 4)))
+        search = _HorizonSearch(lb, hint.horizon if hint is not None else cap)
         plans: dict[int, Plan] = {}
         while (h := search.next()) is not None:
             full = h - k - min_dist  # a delay bound this large cuts nothing
             status = Status.UNSAT
-            for d, narrow in self._attempts(full, s, agents):
+            for delays, narrow in self._attempts(h, full, s, agents, hint):
                 if ctlx.expired(deadline):
                     status = Status.TIMEOUT
                     break
-                status, symbols = self._attempt_at(s, h, d, narrow, deadline, stats)
+                status, symbols = self._attempt_at(s, h, delays, narrow, deadline, stats)
                 if status is Status.OK:
                     positions = self._decode(s, symbols)
                     missing = [sa.agent.id for sa in agents if not positions.get(sa.agent.id)]
@@ -354,6 +360,9 @@ class FastSession:
                 stats.total_s = time.perf_counter() - started
                 return StageOutcome(Status.TIMEOUT, None, stats, message=f"timed out at horizon {h}")
             search.record(h, status is Status.OK)
+            if hint is not None and h == hint.horizon and status is not Status.OK:
+                search.cap = cap  # never expected: the hint's window holds a plan
+                self.hint_misses += 1
         if search.best is not None:
             self._last_plan = plans[search.best]
         stats.total_s = time.perf_counter() - started
@@ -365,23 +374,97 @@ class FastSession:
         return StageOutcome(Status.OK, plans[search.best], stats, makespan=search.best, message=msg)
 
     def _attempts(
-        self, full: int, s: int, agents: list[StageAgent]
-    ) -> list[tuple[int, dict[AgentId, frozenset[Vertex]]]]:
-        """The attempts at one horizon: (delay bound, narrowed agents), the last cutting nothing.
+        self, h: int, full: int, s: int, agents: list[StageAgent], hint: _Hint | None
+    ) -> list[tuple[dict[AgentId, int], dict[AgentId, frozenset[Vertex]]]]:
+        """The attempts at one horizon: (delay bound per agent, narrowed agents), the last cutting nothing.
 
-        A horizon that has a plan usually has one with small delays, found on a small ground
-        program; and after a change, usually one where the old agents stay near their previous
-        paths (a corridor of width NARROW around them): that is tried first. Proving that a
+        At the horizon of the prioritized plan (the hint), its delays give a window that holds a
+        plan. Elsewhere: a horizon that has a plan usually has one with small delays, found on a
+        small ground program; and after a change, usually one where the old agents stay near their
+        previous paths (a corridor of width NARROW around them): that is tried first. Proving that a
         horizon has no plan needs the full window, so after two small attempts the search goes
         straight to it. Any plan found is a plan of the method: each attempt only removes cells.
         """
+        ids = [sa.agent.id for sa in agents]
+        last: tuple[dict[AgentId, int], dict[AgentId, frozenset[Vertex]]] = ({i: full for i in ids}, {})
+        if hint is not None and h == hint.horizon:
+            return [(hint.delays, hint.narrow), last]
         first = self._first_delay()
-        tries: list[tuple[int, dict[AgentId, frozenset[Vertex]]]] = []
+        tries: list[tuple[dict[AgentId, int], dict[AgentId, frozenset[Vertex]]]] = []
         narrow = self._corridors(agents) if s > 0 and first < full else {}
         if narrow:
-            tries.append((first, narrow))
-        tries += [(d, {}) for d in (first, 2 * first) if d < full][len(tries) :]
-        return [*tries, (full, {})]
+            tries.append(({i: first for i in ids}, narrow))
+        tries += [({i: d for i in ids}, {}) for d in (first, 2 * first) if d < full][len(tries) :]
+        return [*tries, last]
+
+    def _hint(self, k: int, agents: list[StageAgent], lb: int, limit: int) -> _Hint | None:
+        """A prioritized plan's horizon (at most ``limit``) and per-agent delays, or None.
+
+        Only for the makespan objective: the other costs need every plan of a horizon."""
+        if self.settings.objective is not Objective.MAKESPAN:
+            return None
+        walkers = [
+            prioritized.Walker(
+                sa.agent.id,
+                sa.graph.begin,
+                sa.graph.goal,
+                sa.graph.links,
+                sa.graph.vertex,
+                sa.dgoal,
+                sa.graph.forbidden,
+                self._previous_nodes(sa, k),
+            )
+            for sa in agents
+        ]
+        paths = prioritized.plan(
+            walkers,
+            k,
+            limit,
+            stay=self.settings.at_goal is AtGoal.STAY,
+            following=self.settings.following_conflicts,
+            target=lb,
+        )
+        if paths is None:
+            return None
+        horizon = max(k + len(p) - 1 for p in paths.values())
+        delays = {}
+        for sa in agents:
+            lateness = len(paths[sa.agent.id]) - 1 - sa.dgoal[sa.graph.begin]
+            delays[sa.agent.id] = max(self._first_delay(), lateness)
+        narrow = {}
+        for w, sa in zip(walkers, agents, strict=True):
+            g = sa.graph
+            if all(n[0] != "p" for n in g.vertex):  # on the grid: a corridor around its path
+                path = paths[sa.agent.id]
+                on_grid = [g.vertex[n] for n in path if n in g.vertex]
+                # an old agent that can keep its previous path keeps it in this window
+                width = 0 if w.preferred is not None and list(w.preferred) == path else HINT_WIDTH
+                narrow[sa.agent.id] = tunnel_vertices(self.grid, on_grid, width)
+        return _Hint(horizon, delays, narrow)
+
+    def _previous_nodes(self, sa: StageAgent, k: int) -> list[Node] | None:
+        """An old agent's nodes from ``k`` on in the plan before the change (None if it has none)."""
+        r = self._last_plan.by_agent.get(sa.agent.id) if self._last_plan is not None else None
+        if r is None:
+            return None
+        g = sa.graph
+        along_path = any(n[0] == "p" for n in g.vertex)  # revise: nodes are path indices
+        nodes: list[Node] = []
+        index = 0
+        for t in range(k, max(k, r.end_time) + 1):
+            if t < r.start_time:
+                nodes.append(OUT)
+                continue
+            v = r.path[min(t, r.end_time) - r.start_time]
+            node: Node = ("v", self.vid(v))
+            if along_path:
+                while ("p", index) in g.vertex and g.vertex[("p", index)] != v:
+                    index += 1
+                node = ("p", index)
+            if node not in g.vertex:
+                return None
+            nodes.append(node)
+        return nodes
 
     def _corridors(self, agents: list[StageAgent]) -> dict[AgentId, frozenset[Vertex]]:
         """Old agents on the grid: the vertices near their path in the plan before the change."""
@@ -398,25 +481,27 @@ class FastSession:
         self,
         s: int,
         h: int,
-        d: int,
+        delays: dict[AgentId, int],
         narrow: dict[AgentId, frozenset[Vertex]],
         deadline: float | None,
         stats: SolveStats,
     ) -> tuple[Status, list[clingo.Symbol]]:
-        """Ground and solve stage ``s`` at horizon ``h`` with delay bound ``d`` (a new copy)."""
+        """Ground and solve stage ``s`` at horizon ``h`` with per-agent delay bounds (a new copy)."""
         ctl = self.control
         if self._query is not None:
             ctl.release_external(self._query)
             self._query = None
         self._attempt += 1
-        a = clingo.Number(self._attempt)
-        parts: list[ctlx.Part] = [("step", [clingo.Number(s), a, clingo.Number(h), clingo.Number(d)])]
-        if narrow:
-            n = self._attempt
-            facts = [f"narrowed({s},{n},{i})." for i in narrow]
-            facts += [f"keep({s},{n},{i},{self.vid(v)})." for i, vs in narrow.items() for v in vs]
-            ctl.add(f"narrow{n}", [], "\n".join(facts))
-            parts.append((f"narrow{n}", []))
+        n = self._attempt
+        facts = [f"delay({s},{n},{i},{d})." for i, d in delays.items()]
+        facts += [f"narrowed({s},{n},{i})." for i in narrow]
+        facts += [f"keep({s},{n},{i},{self.vid(v)})." for i, vs in narrow.items() for v in vs]
+        stage = self._stage
+        assert stage is not None
+        facts += [f"keep({s},{n},{i},o({i}))." for i in narrow if OUT in stage.agents[i].graph.links]
+        ctl.add(f"attempt{n}", [], "\n".join(facts))
+        a = clingo.Number(n)
+        parts: list[ctlx.Part] = [("step", [clingo.Number(s), a, clingo.Number(h)]), (f"attempt{n}", [])]
         ctlx.ground(ctl, parts, stats)
         query = clingo.Function("query", [clingo.Number(s), a])
         ctl.assign_external(query, True)
@@ -469,6 +554,15 @@ class FastSession:
                 start = before.start_time
             travs[a] = Traversal(a, start, head + tuple(inside.values()))
         return Plan.of(travs.values())
+
+
+@dataclass
+class _Hint:
+    """What a prioritized plan tells the search: a horizon with a plan inside these bounds."""
+
+    horizon: int
+    delays: dict[AgentId, int]
+    narrow: dict[AgentId, frozenset[Vertex]]
 
 
 class _HorizonSearch:

@@ -12,10 +12,12 @@
   changes (Replan; TC and TG with widths 0, 2, 5) and Replan's agents diverted outside tunnels of
   width 0, 2, 5, with how many vertices each visits outside (in agent order).
 
-A run that timed out shows ``timeout`` where a number would be, and ``-`` for the stages it never
-reached; nothing is filled in. ``DIR/times.png`` and ``DIR/times.svg`` draw the average grounding and
-solving time per setup (experiment 1) or map (experiment 2) and method as stacked bars; a bar with a
-timed-out run is drawn at the timeout, hatched and labelled.
+A run that timed out shows ``timeout`` where a number would be, a run whose event was refused
+(SPEC section 1: a joining agent's start is occupied in the executed plan) shows ``refused`` at that
+stage, and ``-`` marks the stages a run never reached; nothing is filled in. ``DIR/times.png``
+and ``DIR/times.svg`` draw the average grounding and solving time per setup (experiment 1) or map
+(experiment 2) and method as stacked bars; a bar with a timed-out run is drawn at the timeout,
+hatched and labelled.
 """
 
 from __future__ import annotations
@@ -33,6 +35,7 @@ Record = dict[str, Any]
 Run = list[Record]
 
 TIMEOUT = "timeout"
+REFUSED = "refused"
 MISSING = "-"
 
 
@@ -79,8 +82,9 @@ def stage_cell(run: Run | None, n: int) -> str:
         return str(r.get("status"))
     last = _last_stage(run)
     stopped_there = last < 0 or (stage(run, last) or {}).get("status") == "ok"
-    if run[0].get("run_status") == TIMEOUT and n == last + 1 and stopped_there:
-        return TIMEOUT  # the run ran out of time in this stage, which left no record
+    status = run[0].get("run_status")
+    if status in (TIMEOUT, REFUSED) and n == last + 1 and stopped_there:
+        return str(status)  # the run ran out of time, or its event was refused, in this stage
     return MISSING
 
 

@@ -37,7 +37,7 @@ DEFAULT_METHODS: dict[str, tuple[str, ...]] = {
 }
 
 RESULTS = "results.jsonl"
-DONE = ("ok", "unsat", "timeout")
+DONE = ("ok", "unsat", "timeout", "refused")
 """Run statuses that count as recorded; ``error`` runs (crashes) are tried again on a rerun."""
 
 

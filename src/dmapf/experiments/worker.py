@@ -28,6 +28,11 @@ METHODS: dict[str, MethodSpec] = {
 """The paper's column names -> methods (``MethodSpec.label()`` gives the name back)."""
 
 
+REFUSED = "refused"
+"""The run status of a run stopped by an event that its executed plan cannot honour (SPEC section 1):
+the stages before it are recorded, as they ran."""
+
+
 def method_spec(label: str) -> MethodSpec:
     try:
         return METHODS[label]
@@ -39,15 +44,30 @@ def method_spec(label: str) -> MethodSpec:
 
 def stage_records(task: dict[str, Any]) -> list[dict[str, Any]]:
     """Run ``task`` here and now: its stages as records (one record with ``stage: null`` if none)."""
+    from dmapf.asp.session import Status
+    from dmapf.errors import BadInput
     from dmapf.io.instance import load_instance
-    from dmapf.online import run
+    from dmapf.online import OnlineRun
     from dmapf.validate import validate
 
     inst = load_instance(Path(task["path"]))
     started = time.monotonic()
-    result = run(inst, method=method_spec(task["method"]), encoding=task["encoding"], timeout=task["timeout"])
+    online = OnlineRun(
+        inst, method=method_spec(task["method"]), encoding=task["encoding"], timeout=task["timeout"]
+    )
+    online.start()
+    refused = ""
+    for n, event in enumerate(inst.events):
+        if online.status is not Status.OK:
+            break
+        try:
+            online.observe(event, n)
+        except BadInput as exc:  # SPEC section 1: an event the executed plan cannot honour
+            refused = str(exc)
+            break
+    result = online.result()
     elapsed = time.monotonic() - started
-    status = str(getattr(result.status, "value", result.status))
+    status = REFUSED if refused else str(getattr(result.status, "value", result.status))
     valid: bool | None = None
     violations: list[str] = []
     if result.plan is not None and status == "ok":
@@ -57,7 +77,7 @@ def stage_records(task: dict[str, Any]) -> list[dict[str, Any]]:
     costs = result.costs.as_dict() if result.costs is not None else None
     run_fields = {
         "run_status": status,
-        "run_message": result.message,
+        "run_message": refused or result.message,
         "run_s": round(elapsed, 3),
         "valid": valid,
         "violations": violations,

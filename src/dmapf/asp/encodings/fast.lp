@@ -5,15 +5,17 @@
 %    it is at the stage's start K and from which it can still reach its goal by the horizon h:
 %    dstart/dgoal are breadth-first distances computed once per agent and stage by the driver,
 %    so a cell (N,T) exists iff K + dstart(N) <= T <= h - dgoal(N);
-%  * that pruning depends on h, so step(s,a,h,d) grounds the whole pruned window of stage s for
+%  * that pruning depends on h, so step(s,a,h) grounds the whole pruned window of stage s for
 %    horizon h (attempt a), guarded by the external query(s,a): the driver raises h from the
 %    stage's lower bound and releases query(s,a) before the next attempt, which switches that
 %    copy off for good;
-%  * an attempt may also bound each agent's delay: cells with dstart + dgoal <= dist + d only,
-%    at times by which the agent can still reach its goal by K + dist + d (dist = its shortest
-%    distance to its goal), after which it waits there. A plan found so is a plan; the driver
-%    grounds the horizon's full window (a d that cuts nothing) before it concludes that horizon h
-%    has no plan, and returns the plan of the least horizon that has one.
+%  * an attempt also bounds each agent's delay D (delay/4 facts of the attempt, given with it):
+%    cells with dstart + dgoal <= dist + D only, at times by which the agent can still reach its
+%    goal by K + dist + D (dist = its shortest distance to its goal), after which it waits there.
+%    A plan found so is a plan; the driver grounds the horizon's full window (a D that cuts
+%    nothing) before it concludes that horizon h has no plan, and returns the plan of the least
+%    horizon that has one. The bounds come from a quick prioritized plan when there is one
+%    (asp/prioritized.py), so that the first window already holds a plan.
 %    (A band-incremental variant that shared layers across horizons re-grounded its conflict
 %    aggregates over ever-growing domains and was slower: see docs/benchmarks.md.)
 %  * positions need no "exactly one per time" rule: from each position exactly one move (or
@@ -44,18 +46,19 @@ knil(s,N,M) :- link(s,M,N).
 link(s,p(s,A,I),p(s,A,I)) :- pathnode(s,A,I,_).
 link(s,p(s,A,I),p(s,A,I+1)) :- pathnode(s,A,I,_), pathnode(s,A,I+1,_).
 
-#program step(s,a,h,d).
+#program step(s,a,h).
 #external query(s,a).
 
 % the cells of horizon h
-% (with a delay bound d an agent arrives by E = K+L+d, and in stay mode then waits at its goal)
-end(s,a,A,K+L+d) :- dist(s,A,L), stagetime(s,K), K+L+d < h.
-end(s,a,A,h) :- dist(s,A,L), stagetime(s,K), K+L+d >= h.
-cell(s,a,A,N,T) :- dstart(s,A,N,S), dgoal(s,A,N,D), dist(s,A,L), S+D <= L+d, end(s,a,A,E),
-                   stagetime(s,K), T = K+S..E-D, not narrowed(s,a,A).
+% (an agent's delay bound D, delay(s,a,A,D) of the attempt: it arrives by E = K+L+D, and in stay
+% mode then waits at its goal)
+end(s,a,A,K+L+D) :- delay(s,a,A,D), dist(s,A,L), stagetime(s,K), K+L+D < h.
+end(s,a,A,h) :- delay(s,a,A,D), dist(s,A,L), stagetime(s,K), K+L+D >= h.
+cell(s,a,A,N,T) :- dstart(s,A,N,S), dgoal(s,A,N,G), dist(s,A,L), delay(s,a,A,D), S+G <= L+D,
+                   end(s,a,A,E), stagetime(s,K), T = K+S..E-G, not narrowed(s,a,A).
 % a narrowed attempt keeps an old agent near its previous path (keep/4 facts of the attempt)
-cell(s,a,A,N,T) :- narrowed(s,a,A), keep(s,a,A,N), dstart(s,A,N,S), dgoal(s,A,N,D), dist(s,A,L),
-                   S+D <= L+d, end(s,a,A,E), stagetime(s,K), T = K+S..E-D.
+cell(s,a,A,N,T) :- narrowed(s,a,A), keep(s,a,A,N), dstart(s,A,N,S), dgoal(s,A,N,G), dist(s,A,L),
+                   delay(s,a,A,D), S+G <= L+D, end(s,a,A,E), stagetime(s,K), T = K+S..E-G.
 cell(s,a,A,N,T) :- stay, goal(s,A,N), dist(s,A,L), stagetime(s,K), T = K+L..h.
 
 % the start position at the stage's time; then from every position one move (or wait) to a

@@ -1,0 +1,199 @@
+"""A prioritized plan that sizes the fast encoding's ground window (never the answer itself).
+
+The fast driver grounds, for each agent, only the cells an agent with at most ``d`` delay can use.
+A small ``d`` keeps grounding cheap but may cut every plan away, and a failed attempt costs a
+grounding and a proof. Planning the agents one after the other (longest first, each by
+space-time A* around the ones before: Silver's cooperative A*) is quick and, on the instances of
+the paper, usually reaches the makespan's lower bound. Its plan tells each agent's delay ``d_A``;
+a window with those per-agent bounds contains that plan, so clingo surely finds a plan in it: the
+first attempt at that horizon succeeds. The plan clingo returns is clingo's; this module only
+chooses which cells are grounded, and horizons below the prioritized plan's are still decided by
+the full window (:mod:`dmapf.asp.fast`).
+
+After a change, old agents first try their plan from before the change (it is conflict-free
+among them), then the new agents are planned around them.
+"""
+
+from __future__ import annotations
+
+import heapq
+from collections.abc import Sequence
+from dataclasses import dataclass, field
+
+from dmapf.model import Vertex
+
+Node = tuple[str, int]  # ("v", vertex id) | ("p", path index) | ("o", 0): see dmapf.asp.fast
+
+
+@dataclass
+class Walker:
+    """One agent as the planner sees it: its graph (waits implicit) and where it may go."""
+
+    id: int
+    begin: Node
+    goal: Node
+    links: dict[Node, list[Node]]
+    vertex: dict[Node, Vertex]  # nodes absent here (waiting outside) occupy nothing
+    dgoal: dict[Node, int]
+    forbidden: frozenset[Vertex] = frozenset()
+    preferred: Sequence[Node] | None = None  # nodes from the stage's time on, tried first
+
+
+@dataclass
+class _Reservations:
+    stay: bool
+    following: bool
+    occupied: dict[tuple[Vertex, int], int] = field(default_factory=dict)
+    moves: set[tuple[Vertex, Vertex, int]] = field(default_factory=set)
+    hold: dict[Vertex, int] = field(default_factory=dict)  # held from this time on (stay mode)
+    last: dict[Vertex, int] = field(default_factory=dict)  # the last time anyone is on it
+
+    def free(self, v: Vertex, t: int) -> bool:
+        if v in self.hold and t >= self.hold[v] - (1 if self.following else 0):
+            return False
+        if (v, t) in self.occupied:
+            return False
+        return not self.following or ((v, t - 1) not in self.occupied and (v, t + 1) not in self.occupied)
+
+    def can_move(self, u: Vertex | None, v: Vertex | None, t: int) -> bool:
+        """May an agent be on ``v`` at ``t`` having been on ``u`` at ``t - 1``?"""
+        if v is None:
+            return True
+        if not self.free(v, t):
+            return False
+        return u is None or u == v or (v, u, t) not in self.moves
+
+    def can_finish(self, v: Vertex, t: int) -> bool:
+        """May an agent stop for good on ``v`` from ``t`` on (stay mode)?"""
+        margin = 1 if self.following else 0
+        return v not in self.hold and self.last.get(v, -1) + margin < t
+
+    def book(self, verts: Sequence[Vertex | None], k: int, agent: int) -> None:
+        prev: Vertex | None = None
+        for i, v in enumerate(verts):
+            t = k + i
+            if v is not None:
+                self.occupied[(v, t)] = agent
+                self.last[v] = max(self.last.get(v, -1), t)
+                if prev is not None and prev != v:
+                    self.moves.add((prev, v, t))
+            prev = v
+        if self.stay and verts and verts[-1] is not None:
+            self.hold[verts[-1]] = k + len(verts) - 1
+
+
+def plan(
+    walkers: Sequence[Walker],
+    k: int,
+    limit: int,
+    *,
+    stay: bool,
+    following: bool,
+    target: int | None = None,
+    budget: int = 200_000,
+    restarts: int = 20,
+) -> dict[int, list[Node]] | None:
+    """Each walker's nodes from time ``k`` until it finally reaches its goal, or None on failure.
+
+    Walkers with a preferred path go first, then the longest. An agent that finds no path (boxed
+    in by the ones before it), or, while the plan's last arrival is after ``target`` (the lower
+    bound), the agent arriving last, moves to the front and planning starts again, up to
+    ``restarts`` times; the plan with the earliest last arrival is returned. ``limit`` is the
+    latest time any agent may arrive; ``budget`` caps the A* expansions of the whole call, so a
+    hard instance costs little before the driver falls back to plain attempts.
+    """
+    order = sorted(walkers, key=lambda w: (w.preferred is None, -w.dgoal.get(w.begin, 0), w.id))
+    best: dict[int, list[Node]] | None = None
+    best_end = limit + 1
+    left = budget
+    for _ in range(restarts + 1):
+        out, stuck, used = _one_pass(order, k, limit, left, stay, following)
+        left -= used
+        if out is not None:
+            end = k + max((len(p) - 1 for p in out.values()), default=0)
+            if end < best_end:
+                best, best_end = out, end
+            if target is None or end <= target:
+                break
+            stuck = max(order, key=lambda w: len(out[w.id]))
+        assert stuck is not None
+        if left <= 0 or order[0] is stuck:
+            break
+        order = [stuck, *(w for w in order if w is not stuck)]
+    return best
+
+
+def _one_pass(
+    order: Sequence[Walker], k: int, limit: int, budget: int, stay: bool, following: bool
+) -> tuple[dict[int, list[Node]] | None, Walker | None, int]:
+    """Plan the walkers in ``order``: their paths, or the walker that found none; A* expansions."""
+    res = _Reservations(stay, following)
+    out: dict[int, list[Node]] = {}
+    used = 0
+    for w in order:
+        path = _follow(w, res, k) if w.preferred is not None else None
+        if path is None:
+            path, n = _astar(w, res, k, limit, budget - used)
+            used += n
+            if path is None:
+                return None, w, used
+        res.book([w.vertex.get(n) for n in path], k, w.id)
+        out[w.id] = path
+    return out, None, used
+
+
+def _follow(w: Walker, res: _Reservations, k: int) -> list[Node] | None:
+    """The walker's preferred nodes, if they are moves of its graph that are still free."""
+    nodes = list(w.preferred or ())
+    if not nodes or nodes[0] != w.begin or nodes[-1] != w.goal:
+        return None
+    prev: Node | None = None
+    for i, n in enumerate(nodes):
+        if prev is not None and n != prev and n not in w.links.get(prev, ()):
+            return None
+        v = w.vertex.get(n)
+        if v in w.forbidden or not res.can_move(w.vertex.get(prev) if prev is not None else None, v, k + i):
+            return None
+        prev = n
+    goal = w.vertex.get(w.goal)
+    if res.stay and goal is not None and not res.can_finish(goal, k + len(nodes) - 1):
+        return None
+    return nodes
+
+
+def _astar(w: Walker, res: _Reservations, k: int, limit: int, budget: int) -> tuple[list[Node] | None, int]:
+    """Space-time A* from (begin, k) to the goal, the distance to the goal as heuristic."""
+    goal_v = w.vertex.get(w.goal)
+    if w.begin not in w.dgoal or not res.can_move(None, w.vertex.get(w.begin), k):
+        return None, 0  # cannot reach its goal, or the ones before it need its start (following)
+    start = (w.begin, k)
+    parent: dict[tuple[Node, int], tuple[Node, int] | None] = {start: None}
+    tie = 0
+    heap: list[tuple[int, int, int, Node, int]] = [(k + w.dgoal[w.begin], -k, tie, w.begin, k)]
+    expanded = 0
+    while heap:
+        _, _, _, n, t = heapq.heappop(heap)
+        expanded += 1
+        if expanded > budget:
+            return None, expanded
+        if n == w.goal and (not res.stay or goal_v is None or res.can_finish(goal_v, t)):
+            path: list[Node] = []
+            state: tuple[Node, int] | None = (n, t)
+            while state is not None:
+                path.append(state[0])
+                state = parent[state]
+            return path[::-1], expanded
+        if t >= limit:
+            continue
+        u = w.vertex.get(n)
+        for m in (n, *w.links.get(n, ())):
+            dg = w.dgoal.get(m)
+            if dg is None or t + 1 + dg > limit or (m, t + 1) in parent:
+                continue
+            v = w.vertex.get(m)
+            if v in w.forbidden or not res.can_move(u, v, t + 1):
+                continue
+            parent[(m, t + 1)] = (n, t)
+            tie += 1
+            heapq.heappush(heap, (t + 1 + dg, -(t + 1), tie, m, t + 1))
+    return None, expanded
