@@ -395,6 +395,8 @@ class FastSession:
         if narrow:
             tries.append(({i: first for i in ids}, narrow))
         tries += [({i: d for i in ids}, {}) for d in (first, 2 * first) if d < full][len(tries) :]
+        if hint is not None:  # the delays the prioritized plan needed at its (later) horizon
+            tries.append(({i: min(full, max(2 * first, d)) for i, d in hint.delays.items()}, {}))
         return [*tries, last]
 
     def _hint(self, k: int, agents: list[StageAgent], lb: int, limit: int) -> _Hint | None:

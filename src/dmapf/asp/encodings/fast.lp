@@ -38,10 +38,8 @@ link(s,V,V) :- vx(V,V).
 link(s,o(A),o(A)) :- waitjoin(s,A).
 link(s,o(A),N) :- waitjoin(s,A), start(s,A,N).
 vx(p(s,A,I),V) :- pathnode(s,A,I,V).
-% the same relations indexed the other way round: the grounder looks them up by their first
-% arguments, so lookups by the target node or the vertex need these
-xv(s,V,N) :- vx(N,V), vx(V,V).
-xv(s,V,p(s,A,I)) :- pathnode(s,A,I,V).
+% links indexed the other way round: the grounder looks them up by their first arguments, so
+% lookups by the target node need this
 knil(s,N,M) :- link(s,M,N).
 link(s,p(s,A,I),p(s,A,I)) :- pathnode(s,A,I,_).
 link(s,p(s,A,I),p(s,A,I+1)) :- pathnode(s,A,I,_), pathnode(s,A,I+1,_).
@@ -72,22 +70,25 @@ at(s,a,A,N,T) :- go(s,a,A,_,N,T).
 
 % no obstacles: cells are never created on blocked vertices (dstart is undefined there).
 % Tunnels as constraints (tc): an old agent never visits a vertex forbidden to it.
-:- forbidden(s,A,V), xv(s,V,N), cell(s,a,A,N,T), at(s,a,A,N,T).
+:- oc(s,a,V,T,A,N), forbidden(s,A,V), at(s,a,A,N,T).
 
-% vertex conflicts: at most one agent on a vertex at a time
-vt(s,a,V,T) :- cell(s,a,_,N,T), vx(N,V).
-:- vt(s,a,V,T), #count { A : xv(s,V,N), at(s,a,A,N,T) } >= 2.
+% vertex conflicts: at most one agent on a vertex at a time (oc/6: the cells on each vertex)
+oc(s,a,V,T,A,N) :- cell(s,a,A,N,T), vx(N,V).
+vt(s,a,V,T) :- oc(s,a,V,T,_,_).
+:- vt(s,a,V,T), #count { A : oc(s,a,V,T,A,N), at(s,a,A,N,T) } >= 2.
 
-% swapping conflicts: at most one traversal of an edge {U,V} between T-1 and T
-ev(s,a,U,V,T) :- cell(s,a,A,N,T), knil(s,N,M), M != N, cell(s,a,A,M,T-1), vx(M,U), vx(N,V), U < V.
-:- ev(s,a,U,V,T), #count { A,M,N : xv(s,U,M), xv(s,V,N), go(s,a,A,M,N,T);
-                           A,M,N : xv(s,V,M), xv(s,U,N), go(s,a,A,M,N,T) } >= 2.
+% swapping conflicts: at most one traversal of an edge {U,V} (U < V) between T-1 and T;
+% sw/8 names the edge of each possible move of each agent, so the constraint reads it directly
+sw(s,a,A,M,N,T,U,V) :- cell(s,a,A,N,T), knil(s,N,M), M != N, cell(s,a,A,M,T-1), vx(M,U), vx(N,V), U < V.
+sw(s,a,A,M,N,T,V,U) :- cell(s,a,A,N,T), knil(s,N,M), M != N, cell(s,a,A,M,T-1), vx(M,U), vx(N,V), V < U.
+ev(s,a,U,V,T) :- sw(s,a,_,_,_,T,U,V).
+:- ev(s,a,U,V,T), #count { A,M,N : sw(s,a,A,M,N,T,U,V), go(s,a,A,M,N,T) } >= 2.
 
 % following conflicts (optional): no agent enters a vertex that another agent left at the same
 % step; an agent that vanished at T-1 or was outside at T-1 is not present at both times.
 :- following, vt(s,a,V,T), stagetime(s,K), T > K,
-   2 #count { A : xv(s,V,N), cell(s,a,A,N,T-1), at(s,a,A,N,T-1), not vanishgoal(s,A,N);
-              A : xv(s,V,N), cell(s,a,A,N,T), at(s,a,A,N,T), not at(s,a,A,o(A),T-1) }.
+   2 #count { A : oc(s,a,V,T-1,A,N), at(s,a,A,N,T-1), not vanishgoal(s,A,N);
+              A : oc(s,a,V,T,A,N), at(s,a,A,N,T), not at(s,a,A,o(A),T-1) }.
 
 % stay: every agent is at its goal at the horizon
 :- query(s,a), stay, agent(s,A), goal(s,A,N), not at(s,a,A,N,h).
