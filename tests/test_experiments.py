@@ -273,3 +273,24 @@ def test_a_refused_join_keeps_the_stages_before_it(tmp_path: Path) -> None:
     assert "events[0].join[0].start" in records[0]["run_message"]
     assert stage_cell(records, 1) == REFUSED
     assert stage_cell(records, 0).count("/") == 2
+
+
+def test_bench_runs_each_encoding_in_a_child_and_keeps_a_refusal() -> None:
+    from dmapf.asp.session import MethodSpec
+    from dmapf.experiments.bench import compare, line
+    from dmapf.model import Agent, Event, Grid, Instance
+
+    grid = Grid(3, 2, frozenset())
+    agents = (Agent(1, (0, 0), (2, 0)),)
+    ok_inst = Instance(grid, agents, (Event(1, join=(Agent(2, (2, 1), (0, 1), join=1),)),))
+    rows = compare("tiny", ok_inst, MethodSpec(), timeout=30.0)
+    assert [(r.stage, r.paper and r.paper.makespan, r.fast and r.fast.makespan) for r in rows] == [
+        (0, 2, 2),
+        (1, 3, 3),
+    ]
+    assert all(r.ratio() is not None for r in rows)
+    refused = Instance(grid, agents, (Event(3, join=(Agent(2, (2, 0), (0, 1), join=3),)),))
+    rows = compare("refused", refused, MethodSpec(), timeout=30.0, encodings=("fast",))
+    assert [r.fast and r.fast.status for r in rows] == ["ok", "refused"]
+    assert rows[1].fast is not None and "agent 2 cannot appear on [2, 0] at time 3" in rows[1].fast.message
+    assert "| refused |" in line(rows[1])

@@ -12,15 +12,19 @@ Times are wall-clock seconds from clingo calls (ground_s, solve_s) and around ea
 
 from __future__ import annotations
 
+import multiprocessing
 import statistics
+import time
 from collections.abc import Callable, Iterable, Iterator
 from dataclasses import dataclass
 from pathlib import Path
+from queue import Empty
 
 from dmapf.asp.session import MethodSpec, Status
 from dmapf.errors import BadInput
+from dmapf.experiments.runner import outer_limit
 from dmapf.model import Instance
-from dmapf.online import RunResult, StageRecord, run
+from dmapf.online import OnlineRun, StageRecord
 
 Echo = Callable[[str], None]
 
@@ -85,12 +89,12 @@ def compare(
     encodings: tuple[str, ...] = ("paper", "fast"),
     initial_only: bool = False,
 ) -> list[Row]:
-    """Run ``inst`` with each encoding; one row per stage."""
-    results: dict[str, RunResult] = {}
+    """Run ``inst`` with each encoding, one after the other; one row per stage."""
+    results: dict[str, list[StageRecord]] = {}
     target = inst.without_events() if initial_only else inst
     for enc in encodings:
-        results[enc] = run(target, method=method, encoding=enc, timeout=timeout)
-    n = max(len(r.stages) for r in results.values())
+        results[enc] = bounded_stages(target, method, enc, timeout)
+    n = max(len(r) for r in results.values())
     rows = []
     for i in range(n):
         agents = len(target.agents) + sum(len(e.join) for e in target.events[:i])
@@ -99,8 +103,61 @@ def compare(
     return rows
 
 
-def _stage(result: RunResult | None, i: int) -> StageRecord | None:
-    return result.stages[i] if result is not None and i < len(result.stages) else None
+def bounded_stages(inst: Instance, method: MethodSpec, encoding: str, timeout: float) -> list[StageRecord]:
+    """The stages of one online run, made in a child process that is killed at the experiment
+    runner's outer limit: clingo interrupts solving at ``timeout``, but not grounding, and the
+    paper's Revise-and-Augment can ground for far longer. A killed run ends with a ``timeout``
+    record for the stage it was in."""
+    ctx = multiprocessing.get_context("spawn")
+    queue: multiprocessing.Queue[StageRecord | None] = ctx.Queue()
+    child = ctx.Process(target=_stages_into, args=(inst, method, encoding, timeout, queue), daemon=True)
+    child.start()
+    deadline = time.monotonic() + outer_limit(timeout)
+    stages: list[StageRecord] = []
+    while True:
+        try:
+            rec = queue.get(timeout=1.0)
+        except Empty:
+            if child.is_alive() and time.monotonic() < deadline:
+                continue
+            child.kill()
+            child.join()
+            status = Status.TIMEOUT.value if child.exitcode == -9 else "error"
+            stages.append(StageRecord(len(stages), -1, method.name.value, status, None, 0, 0, 0))
+            return stages
+        if rec is None:
+            child.join()
+            return stages
+        stages.append(rec)
+
+
+def _stages_into(
+    inst: Instance,
+    method: MethodSpec,
+    encoding: str,
+    timeout: float,
+    queue: multiprocessing.Queue[StageRecord | None],
+) -> None:
+    """The child of :func:`bounded_stages`: each stage record as soon as it is made, then None."""
+    online = OnlineRun(inst, method=method, encoding=encoding, timeout=timeout)
+    try:
+        queue.put(online.start())
+        for n, event in enumerate(inst.events):
+            if online.status is not Status.OK:
+                break
+            try:
+                queue.put(online.observe(event, n))
+            except BadInput as exc:  # SPEC section 1: the executed plan cannot honour the event
+                refused = StageRecord(n + 1, event.time, method.name.value, "refused", None, 0, 0, 0)
+                refused.message = str(exc)
+                queue.put(refused)
+                break
+    finally:
+        queue.put(None)
+
+
+def _stage(result: list[StageRecord] | None, i: int) -> StageRecord | None:
+    return result[i] if result is not None and i < len(result) else None
 
 
 def movingai_series(
