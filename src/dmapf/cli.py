@@ -632,6 +632,29 @@ def bench_dmapf_command(tplp: Path | None, groups: str, methods: str, instances:
     click.echo(f"\n{summary(rows)}")
 
 
+@bench_group.command("config")
+@click.option("--tplp", type=click.Path(file_okay=False, path_type=Path), help="The authors' folder.")
+@click.option("--groups", default="1,2,3,4,5", show_default=True, help="Empty-grid groups (bases).")
+@click.option(
+    "--configurations",
+    default="auto,frumpy,jumpy,tweety,handy,crafty,trendy",
+    show_default=True,
+    help="clingo --configuration values.",
+)
+@click.option("--timeout", type=float, default=200.0, show_default=True, help="Seconds per run.")
+@friendly
+def bench_config_command(tplp: Path | None, groups: str, configurations: str, timeout: float) -> None:
+    """The fast encoding's stage 0 on the authors' bases under each clingo configuration."""
+    from dmapf.experiments.bench import configurations_table
+    from dmapf.io import load_instance
+
+    wanted = {f"g{g.strip()}" for g in groups.split(",") if g.strip()}
+    bases = [p for p in _converted(_tplp_dir(tplp), "base") if p.stem.split("-")[0] in wanted]
+    confs = [c.strip() for c in configurations.split(",") if c.strip()]
+    for text in configurations_table([(p.stem, load_instance(p)) for p in bases], confs, timeout):
+        click.echo(text)
+
+
 # --- pictures (dmapf.render) ---------------------------------------------------------------------
 
 # Which options mean something for which output kind: an option given for a kind that ignores it

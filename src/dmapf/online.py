@@ -12,6 +12,7 @@ happen, read the current plan); :func:`run` replays an instance file's events th
 from __future__ import annotations
 
 import time
+from collections.abc import Sequence
 from dataclasses import dataclass, field, replace
 from typing import Any
 
@@ -125,13 +126,14 @@ class OnlineRun:
         timeout: float | None = None,
         max_horizon: int | None = None,
         widths: tuple[int, ...] = (0, 2, 5),
+        solver_args: Sequence[str] = (),
     ) -> None:
         self.instance = instance
         self.method = method
         self.widths = widths
         self.deadline = None if timeout is None else time.monotonic() + timeout
         horizon = max_horizon if max_horizon is not None else _default_cap(instance)
-        self.session: Session = new_session(instance, method, encoding, horizon)
+        self.session: Session = new_session(instance, method, encoding, horizon, solver_args)
         self.plan: Plan | None = None
         self.stages: list[StageRecord] = []
         self.stage_plans: list[Plan] = []
@@ -338,10 +340,17 @@ def run(
     timeout: float | None = None,
     max_horizon: int | None = None,
     widths: tuple[int, ...] = (0, 2, 5),
+    solver_args: Sequence[str] = (),
 ) -> RunResult:
     """Run the online framework over ``instance`` and its events; the executed trajectory."""
     online = OnlineRun(
-        instance, method=method, encoding=encoding, timeout=timeout, max_horizon=max_horizon, widths=widths
+        instance,
+        method=method,
+        encoding=encoding,
+        timeout=timeout,
+        max_horizon=max_horizon,
+        widths=widths,
+        solver_args=solver_args,
     )
     online.start()
     for n, event in enumerate(instance.events):

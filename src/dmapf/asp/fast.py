@@ -18,7 +18,7 @@ from __future__ import annotations
 
 import time
 from collections import deque
-from collections.abc import Iterable
+from collections.abc import Iterable, Sequence
 from dataclasses import dataclass, field
 
 import clingo
@@ -43,7 +43,8 @@ from dmapf.model import Agent, AgentId, AtGoal, AtStart, Instance, Objective, Pl
 OUT: Node = ("o", 0)
 FIRST_DELAY = 2
 NARROW = 2  # width of the corridor around old agents' paths tried first after a change
-HINT_WIDTH = 1  # width of the corridor around each agent's prioritized path in the hint's window
+HINT_WIDTH = 0  # corridor width around each agent's prioritized path in the hint's window: its
+# vertices only (width 1 grounds 2-3x more and took 2-3x as long on the paper's bases)
 
 
 @dataclass
@@ -96,13 +97,15 @@ class _Stage:
 class FastSession:
     """A :class:`dmapf.asp.session.Session` on the fast encoding."""
 
-    def __init__(self, instance: Instance, method: MethodSpec, max_horizon: int) -> None:
+    def __init__(
+        self, instance: Instance, method: MethodSpec, max_horizon: int, solver_args: Sequence[str] = ()
+    ) -> None:
         self.instance = instance
         self.method = method
         self.max_horizon = max_horizon
         self.settings = instance.settings
         self.grid = instance.grid
-        self.control = ctlx.new_control()
+        self.control = ctlx.new_control(solver_args)
         if self.settings.objective is not Objective.MAKESPAN:
             solve_conf = self.control.configuration.solve
             assert isinstance(solve_conf, clingo.Configuration)
@@ -434,14 +437,11 @@ class FastSession:
             lateness = len(paths[sa.agent.id]) - 1 - sa.dgoal[sa.graph.begin]
             delays[sa.agent.id] = max(self._first_delay(), lateness)
         narrow = {}
-        for w, sa in zip(walkers, agents, strict=True):
+        for sa in agents:
             g = sa.graph
             if all(n[0] != "p" for n in g.vertex):  # on the grid: a corridor around its path
-                path = paths[sa.agent.id]
-                on_grid = [g.vertex[n] for n in path if n in g.vertex]
-                # an old agent that can keep its previous path keeps it in this window
-                width = 0 if w.preferred is not None and list(w.preferred) == path else HINT_WIDTH
-                narrow[sa.agent.id] = tunnel_vertices(self.grid, on_grid, width)
+                on_grid = [g.vertex[n] for n in paths[sa.agent.id] if n in g.vertex]
+                narrow[sa.agent.id] = tunnel_vertices(self.grid, on_grid, HINT_WIDTH)
         return _Hint(horizon, delays, narrow)
 
     def _previous_nodes(self, sa: StageAgent, k: int) -> list[Node] | None:

@@ -29,7 +29,7 @@ from __future__ import annotations
 
 import time
 from collections import Counter
-from collections.abc import Iterable, Iterator
+from collections.abc import Iterable, Iterator, Sequence
 from itertools import pairwise
 
 from clingo import Function, Number, Symbol, Tuple_
@@ -93,7 +93,9 @@ def _plan_atom(agent: AgentId, t: int, v: Vertex) -> Symbol:
 class PaperSession:
     """The paper's multi-shot programs behind the :class:`~dmapf.asp.session.Session` protocol."""
 
-    def __init__(self, instance: Instance, method: MethodSpec, max_horizon: int) -> None:
+    def __init__(
+        self, instance: Instance, method: MethodSpec, max_horizon: int, solver_args: Sequence[str] = ()
+    ) -> None:
         check_supported(instance)
         self._instance = instance
         self._method = method
@@ -103,7 +105,7 @@ class PaperSession:
         self._tc = tunnels and method.tunnels is TunnelImpl.TC
         self._revise = method.name is MethodName.REVISE
         self._vertices = instance.grid.free_cells()
-        self._control = ctl.new_control()
+        self._control = ctl.new_control(solver_args)
         files = [*ENCODING_FILES, *([TG_FILE] if self._tg else [])]
         ctl.load_encodings(self._control, _PACKAGE, [f"{_FOLDER}/{name}" for name in files])
         self._t = 0  # the largest time step grounded (the makespan tried last)

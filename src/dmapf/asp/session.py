@@ -7,6 +7,7 @@ Two backends implement :class:`Session`, one per encoding: ``fast`` (:mod:`dmapf
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import dataclass, field
 from enum import StrEnum
 from typing import Protocol
@@ -116,12 +117,14 @@ class Session(Protocol):
         ...
 
 
-def new_session(instance: Instance, method: MethodSpec, encoding: str, max_horizon: int) -> Session:
-    """The backend for ``encoding`` (``fast`` or ``paper``)."""
+def new_session(
+    instance: Instance, method: MethodSpec, encoding: str, max_horizon: int, solver_args: Sequence[str] = ()
+) -> Session:
+    """The backend for ``encoding`` (``fast`` or ``paper``); ``solver_args`` go to its clingo control."""
     if encoding == "paper":
         from dmapf.asp.paper import PaperSession
 
-        return PaperSession(instance, method, max_horizon)
+        return PaperSession(instance, method, max_horizon, solver_args)
     from dmapf.asp.fast import FastSession
 
-    return FastSession(instance, method, max_horizon)
+    return FastSession(instance, method, max_horizon, solver_args)

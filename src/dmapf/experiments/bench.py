@@ -4,7 +4,8 @@
   each group), then on MovingAI maps at full size with the first N agents of a random scenario,
   N growing until a run exceeds the time limit;
 - ``dmapf``: every stage of the authors' experiment-1 instances, for each method against its
-  ``paper`` formulation.
+  ``paper`` formulation;
+- ``config``: the fast encoding's stage 0 on the bases under each clingo ``--configuration``.
 
 Times are wall-clock seconds from clingo calls (ground_s, solve_s) and around each stage
 (total_s); the ratio is paper total / fast total of the same stage, measured in the same run.
@@ -103,14 +104,18 @@ def compare(
     return rows
 
 
-def bounded_stages(inst: Instance, method: MethodSpec, encoding: str, timeout: float) -> list[StageRecord]:
+def bounded_stages(
+    inst: Instance, method: MethodSpec, encoding: str, timeout: float, solver_args: tuple[str, ...] = ()
+) -> list[StageRecord]:
     """The stages of one online run, made in a child process that is killed at the experiment
     runner's outer limit: clingo interrupts solving at ``timeout``, but not grounding, and the
     paper's Revise-and-Augment can ground for far longer. A killed run ends with a ``timeout``
     record for the stage it was in."""
     ctx = multiprocessing.get_context("spawn")
     queue: multiprocessing.Queue[StageRecord | None] = ctx.Queue()
-    child = ctx.Process(target=_stages_into, args=(inst, method, encoding, timeout, queue), daemon=True)
+    child = ctx.Process(
+        target=_stages_into, args=(inst, method, encoding, timeout, solver_args, queue), daemon=True
+    )
     child.start()
     deadline = time.monotonic() + outer_limit(timeout)
     stages: list[StageRecord] = []
@@ -136,10 +141,11 @@ def _stages_into(
     method: MethodSpec,
     encoding: str,
     timeout: float,
+    solver_args: tuple[str, ...],
     queue: multiprocessing.Queue[StageRecord | None],
 ) -> None:
     """The child of :func:`bounded_stages`: each stage record as soon as it is made, then None."""
-    online = OnlineRun(inst, method=method, encoding=encoding, timeout=timeout)
+    online = OnlineRun(inst, method=method, encoding=encoding, timeout=timeout, solver_args=solver_args)
     try:
         queue.put(online.start())
         for n, event in enumerate(inst.events):
@@ -181,3 +187,37 @@ def movingai_series(
         if f is None or f.status != Status.OK.value or f.total_s > limit:
             return
         n += step
+
+
+def configurations_table(
+    bases: list[tuple[str, Instance]], configurations: list[str], timeout: float
+) -> Iterator[str]:
+    """Stage 0 of each base with the fast encoding under each clingo ``--configuration``: solve
+    seconds per cell (ground seconds do not depend on it), then each configuration's median and
+    its ratio to the first one's."""
+    yield "| base | makespan | " + " | ".join(f"{c} solve s" for c in configurations) + " |"
+    yield "|---|---|" + "---|" * len(configurations)
+    solve: dict[str, list[float]] = {c: [] for c in configurations}
+    for name, inst in bases:
+        cells: list[str] = []
+        makespans: set[int] = set()
+        for c in configurations:
+            (rec, *_) = bounded_stages(
+                inst.without_events(), MethodSpec(), "fast", timeout, (f"--configuration={c}",)
+            )
+            if rec.status == Status.OK.value and rec.makespan is not None:
+                solve[c].append(rec.solve_s)
+                makespans.add(rec.makespan)
+                cells.append(f"{rec.solve_s:.2f}")
+            else:
+                cells.append(rec.status)
+        yield f"| {name} | {'/'.join(str(m) for m in sorted(makespans)) or '-'} | " + " | ".join(cells) + " |"
+    first = statistics.median(solve[configurations[0]]) if solve[configurations[0]] else None
+    medians = []
+    for c in configurations:
+        if not solve[c]:
+            medians.append("-")
+            continue
+        m = statistics.median(solve[c])
+        medians.append(f"{m:.2f}" + (f" ({m / first:.2f}x)" if first else ""))
+    yield "| median (ratio to the first) | | " + " | ".join(medians) + " |"
