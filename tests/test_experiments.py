@@ -294,3 +294,14 @@ def test_bench_runs_each_encoding_in_a_child_and_keeps_a_refusal() -> None:
     assert [r.fast and r.fast.status for r in rows] == ["ok", "refused"]
     assert rows[1].fast is not None and "agent 2 cannot appear on [2, 0] at time 3" in rows[1].fast.message
     assert "| refused |" in line(rows[1])
+
+
+def test_bench_configurations_table() -> None:
+    from dmapf.experiments.bench import configurations_table
+    from dmapf.model import Agent, Grid, Instance
+
+    inst = Instance(Grid(3, 2, frozenset()), (Agent(1, (0, 0), (2, 0)), Agent(2, (2, 1), (0, 1))), ())
+    lines = list(configurations_table([("tiny", inst)], ["auto", "trendy"], timeout=30.0))
+    assert lines[0] == "| base | makespan | auto solve s | trendy solve s |"
+    assert lines[2].startswith("| tiny | 2 | ")
+    assert lines[-1].startswith("| median (ratio to the first) | | ") and "(1.00x)" in lines[-1]

@@ -45,7 +45,7 @@ def status(run: list[dict[str, Any]]) -> str:
     """A run's status; ``refused`` for a join on an occupied vertex (SPEC section 1)."""
     st = str(run[0].get("run_status"))
     if st == "error" and "cannot appear" in str(run[0].get("run_message")):
-        return "refused"
+        return "refused"  # results of dmapf before runs recorded refusals as such
     return st
 
 
@@ -156,7 +156,7 @@ def medians(results: dict[str, list[dict[str, Any]]], experiment: str, methods: 
     out.append("|---|" + "---|" * len(results))
     for m in methods:
         cells = []
-        for e, recs in results.items():
+        for _e, recs in results.items():
             runs = runs_of(r for r in recs if r.get("experiment") == experiment)
             mine = [run for (f, mm), run in runs.items() if mm == m]
             tot = [t for t in (run_total(r) for r in mine) if t is not None]
@@ -187,6 +187,27 @@ def paired_ratio(fast: list[dict[str, Any]], paper: list[dict[str, Any]], experi
     return out
 
 
+def stage_ratios(fast: list[dict[str, Any]], paper: list[dict[str, Any]], experiment: str) -> list[str]:
+    """paper-encoding / fast-encoding total time per stage, on the stages both solved."""
+    a = runs_of(r for r in fast if r.get("experiment") == experiment)
+    b = runs_of(r for r in paper if r.get("experiment") == experiment)
+    by_m: dict[str, dict[str, list[float]]] = defaultdict(lambda: defaultdict(list))
+    for key, run in b.items():
+        mine = {r.get("stage"): r for r in a.get(key, [])}
+        for r in run:
+            f = mine.get(r.get("stage"))
+            if r.get("status") == "ok" and f is not None and f.get("status") == "ok" and f.get("total_s"):
+                kind = "MAPF (stage 0)" if r.get("stage") == 0 else "D-MAPF (stages > 0)"
+                by_m[key[1]][kind].append(r["total_s"] / f["total_s"])
+    out = ["| method | stages | stages both solved | ratio paper/fast: median | min | max |"]
+    out.append("|---|---|---|---|---|---|")
+    for m, kinds in sorted(by_m.items()):
+        for kind, ratios in sorted(kinds.items()):
+            spread = f"{median(ratios):.1f}x | {min(ratios):.1f}x | {max(ratios):.1f}x"
+            out.append(f"| {m} | {kind} | {len(ratios)} | {spread} |")
+    return out
+
+
 def main(argv: list[str]) -> None:
     by_exp: dict[str, dict[str, list[dict[str, Any]]]] = defaultdict(dict)
     for folder in argv:
@@ -201,19 +222,21 @@ def main(argv: list[str]) -> None:
     out: list[str] = []
     bases = Path("results/bases")
     if bases.is_dir():
-        out += ["### MAPF bases (stage 0), standalone solves", ""] + bases_table(bases) + [""]
+        out += ["### MAPF bases (stage 0), standalone solves", "", *bases_table(bases), ""]
     if "exp1" in by_exp:
         out += ["### Experiment 1 per stage", ""]
         out += exp1_tables(by_exp["exp1"])
         out += ["### Experiment 1 median total time per run", ""]
-        out += medians(by_exp["exp1"], "exp1", EXP1_METHODS) + [""]
+        out += [*medians(by_exp["exp1"], "exp1", EXP1_METHODS), ""]
         if {"fast", "paper"} <= set(by_exp["exp1"]):
-            out += paired_ratio(by_exp["exp1"]["fast"], by_exp["exp1"]["paper"], "exp1") + [""]
+            out += [*paired_ratio(by_exp["exp1"]["fast"], by_exp["exp1"]["paper"], "exp1"), ""]
+            out += [*stage_ratios(by_exp["exp1"]["fast"], by_exp["exp1"]["paper"], "exp1"), ""]
     if "exp2" in by_exp:
         out += ["### Experiment 2 median total time per run", ""]
-        out += medians(by_exp["exp2"], "exp2", EXP2_METHODS) + [""]
+        out += [*medians(by_exp["exp2"], "exp2", EXP2_METHODS), ""]
         if {"fast", "paper"} <= set(by_exp["exp2"]):
-            out += paired_ratio(by_exp["exp2"]["fast"], by_exp["exp2"]["paper"], "exp2") + [""]
+            out += [*paired_ratio(by_exp["exp2"]["fast"], by_exp["exp2"]["paper"], "exp2"), ""]
+            out += [*stage_ratios(by_exp["exp2"]["fast"], by_exp["exp2"]["paper"], "exp2"), ""]
     print("\n".join(out))
 
 
