@@ -305,3 +305,39 @@ def test_bench_configurations_table() -> None:
     assert lines[0] == "| base | makespan | auto solve s | trendy solve s |"
     assert lines[2].startswith("| tiny | 2 | ")
     assert lines[-1].startswith("| median (ratio to the first) | | ") and "(1.00x)" in lines[-1]
+
+
+def test_a_killed_run_keeps_the_stages_it_finished(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    """The worker writes its finished stages as it goes; a child killed at the outer limit (the
+    paper's grounding cannot be interrupted) leaves them, and the runner records them as a timeout."""
+    import subprocess
+
+    from dmapf.experiments import runner
+    from dmapf.experiments.report import stage_cell
+    from dmapf.experiments.worker import stage_records
+
+    inst = tmp_path / "two.yaml"
+    inst.write_text(
+        "grid: {width: 3, height: 2, obstacles: []}\n"
+        "agents: [{id: 1, start: [0, 0], goal: [2, 0]}]\n"
+        "events: [{time: 1, join: [{id: 2, start: [2, 1], goal: [0, 1]}]}]\n",
+        encoding="utf-8",
+    )
+    task = {"path": str(inst), "method": "Replan", "encoding": "fast", "timeout": 30.0}
+    progress = tmp_path / "progress.json"
+    final = stage_records(task, progress=progress)
+    written = json.loads(progress.read_text(encoding="utf-8"))
+    assert [r["stage"] for r in written] == [0, 1] == [r["stage"] for r in final]
+    assert written[1]["makespan"] == final[1]["makespan"] == 3
+
+    def killed_after_stage_0(cmd: list[str], **kwargs: Any) -> None:
+        Path(cmd[-1]).with_name("progress.json").write_text(json.dumps(written[:1]), encoding="utf-8")
+        raise subprocess.TimeoutExpired(cmd, kwargs.get("timeout", 0))
+
+    monkeypatch.setattr(runner.subprocess, "run", killed_after_stage_0)
+    entry = {"file": "two.yaml", "name": "two", "instance": "two"}
+    records = runner.execute(runner.Task("exp1", str(inst), entry, "Replan", "fast", 30.0))
+    assert [r["stage"] for r in records] == [0]
+    assert records[0]["run_status"] == "timeout" and "outer limit" in records[0]["run_message"]
+    assert stage_cell(records, 1) == "timeout"
+    assert stage_cell(records, 0).count("/") == 2

@@ -99,7 +99,11 @@ def execute(task: Task) -> list[dict[str, Any]]:
         if failure is None:
             records: list[dict[str, Any]] = json.loads(out_file.read_text(encoding="utf-8"))
         else:
-            records = [{"stage": None, "run_status": failure[0], "run_message": failure[1], "valid": None}]
+            end = {"run_status": failure[0], "run_message": failure[1], "valid": None}
+            # the stages the child finished before it was killed (worker.stage_records)
+            progress = Path(tmp, "progress.json")
+            done = json.loads(progress.read_text(encoding="utf-8")) if progress.is_file() else []
+            records = [{**s, **end} for s in done] or [{"stage": None, **end}]
     stamp = datetime.now(UTC).isoformat(timespec="seconds")
     wall = round(time.time() - started, 3)
     return [

@@ -42,8 +42,16 @@ def method_spec(label: str) -> MethodSpec:
         raise BadInput(f"unknown method {label!r}; use one of {', '.join(METHODS)}") from None
 
 
-def stage_records(task: dict[str, Any]) -> list[dict[str, Any]]:
-    """Run ``task`` here and now: its stages as records (one record with ``stage: null`` if none)."""
+RENAMED = {"method": "stage_method", "label": "stage_label"}
+"""A stage's own "method" and "label" (MAPF for stage 0) must not hide the run's method and the
+instance's label."""
+
+
+def stage_records(task: dict[str, Any], progress: Path | None = None) -> list[dict[str, Any]]:
+    """Run ``task`` here and now: its stages as records (one record with ``stage: null`` if none).
+
+    With ``progress``, the stages finished so far are written there after each one, so that a
+    run killed from outside (grounding cannot be interrupted) still tells what it did."""
     from dmapf.asp.session import Status
     from dmapf.errors import BadInput
     from dmapf.io.instance import load_instance
@@ -55,7 +63,16 @@ def stage_records(task: dict[str, Any]) -> list[dict[str, Any]]:
     online = OnlineRun(
         inst, method=method_spec(task["method"]), encoding=task["encoding"], timeout=task["timeout"]
     )
+
+    def report_progress() -> None:
+        if progress is not None:
+            done = [{RENAMED.get(k, k): v for k, v in s.as_dict().items()} for s in online.stages]
+            tmp = progress.with_suffix(".tmp")
+            tmp.write_text(json.dumps(done), encoding="utf-8")
+            tmp.replace(progress)
+
     online.start()
+    report_progress()
     refused = ""
     for n, event in enumerate(inst.events):
         if online.status is not Status.OK:
@@ -65,6 +82,7 @@ def stage_records(task: dict[str, Any]) -> list[dict[str, Any]]:
         except BadInput as exc:  # SPEC section 1: an event the executed plan cannot honour
             refused = str(exc)
             break
+        report_progress()
     result = online.result()
     elapsed = time.monotonic() - started
     status = REFUSED if refused else str(getattr(result.status, "value", result.status))
@@ -83,17 +101,14 @@ def stage_records(task: dict[str, Any]) -> list[dict[str, Any]]:
         "violations": violations,
         "costs": costs,
     }
-    # a stage's own "method" and "label" (MAPF for stage 0) must not hide the run's method and the
-    # instance's label
-    renamed = {"method": "stage_method", "label": "stage_label"}
-    stages = [{renamed.get(k, k): v for k, v in s.as_dict().items()} for s in result.stages]
+    stages = [{RENAMED.get(k, k): v for k, v in s.as_dict().items()} for s in result.stages]
     return [{**s, **run_fields} for s in stages] or [{"stage": None, **run_fields}]
 
 
 def main(argv: list[str]) -> int:
     task_file, out_file = Path(argv[0]), Path(argv[1])
     task = json.loads(task_file.read_text(encoding="utf-8"))
-    records = stage_records(task)
+    records = stage_records(task, progress=out_file.with_name("progress.json"))
     out_file.write_text(json.dumps(records), encoding="utf-8")
     return 0
 
