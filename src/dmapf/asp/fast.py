@@ -114,6 +114,7 @@ class FastSession:
         self._query: clingo.Symbol | None = None
         self._attempt = 0  # numbers the step(s,a,h) parts of the whole run
         self._last_plan: Plan | None = None  # the plan of the last stage solved
+        self._grid_cache: tuple[frozenset[Vertex], dict[Node, Vertex], dict[Node, list[Node]]] | None = None
         self.hint_misses = 0  # hints whose window had no plan: a bug (the tests check it stays 0)
         self._base_stats = SolveStats()
         self._ground_base()
@@ -221,15 +222,18 @@ class FastSession:
                 allowed = tunnel
             else:
                 forbidden = frozenset(v for v in grid.cells() if v not in tunnel)
-        vertex = {}
-        links = {}
-        for v in grid.cells():
-            if v in blocked or (allowed is not None and v not in allowed):
-                continue
-            n = ("v", self.vid(v))
-            vertex[n] = v
-        for n, v in vertex.items():
-            links[n] = [m for u in grid.neighbours(v) if (m := ("v", self.vid(u))) in vertex]
+        if allowed is None:  # the free grid, shared by the agents of the stage (never mutated)
+            vertex, shared = self._free_grid(blocked)
+            links = dict(shared)
+        else:
+            vertex = {}
+            for v in grid.cells():
+                if v not in blocked and v in allowed:
+                    vertex[("v", self.vid(v))] = v
+            links = {
+                n: [m for u in grid.neighbours(v) if (m := ("v", self.vid(u))) in vertex]
+                for n, v in vertex.items()
+            }
         start = ("v", self.vid(a.start))
         if pos is None:
             begin = OUT
@@ -238,6 +242,18 @@ class FastSession:
             begin = ("v", self.vid(pos))
         inside = " inside its tunnel" if tunnel is not None else ""
         return AgentGraph(begin, ("v", self.vid(a.goal)), vertex, links, forbidden, inside)
+
+    def _free_grid(self, blocked: frozenset[Vertex]) -> tuple[dict[Node, Vertex], dict[Node, list[Node]]]:
+        """The nodes and links of the grid without ``blocked`` (computed once per obstacle set)."""
+        if self._grid_cache is None or self._grid_cache[0] != blocked:
+            grid = self.grid
+            vertex = {("v", self.vid(v)): v for v in grid.cells() if v not in blocked}
+            links = {
+                n: [m for u in grid.neighbours(v) if (m := ("v", self.vid(u))) in vertex]
+                for n, v in vertex.items()
+            }
+            self._grid_cache = (blocked, vertex, links)
+        return self._grid_cache[1], self._grid_cache[2]
 
     def _node_term(self, s: int, a: AgentId, n: Node) -> str:
         kind, i = n
@@ -292,13 +308,30 @@ class FastSession:
                 out.append(f"forbidden({s},{a},{self.vid(v)}).")
             if sa.home_since is not None and sa.home_since < k:
                 out.append(f"home({s},{a},{sa.home_since}).")
+        return "\n".join(out)
+
+    def _distance_facts(
+        self, s: int, delays: dict[AgentId, int], narrow: dict[AgentId, frozenset[Vertex]]
+    ) -> list[str]:
+        """``dd`` facts of the nodes an attempt may use that no earlier attempt of the stage sent:
+        nodes with dstart + dgoal <= dist + the agent's delay bound, inside its corridor if any."""
+        stage = self._stage
+        assert stage is not None
+        out = []
+        for i, bound in delays.items():
+            sa = stage.agents[i]
+            slack = sa.dgoal[sa.graph.begin] + bound
+            keep = narrow.get(i)
+            sent = self._dd_sent.setdefault(i, set())
             for n, ds in sa.dstart.items():
                 dg = sa.dgoal.get(n)
-                if dg is None:
+                if dg is None or ds + dg > slack or n in sent:
                     continue
-                term = self._node_term(s, a, n)
-                out.append(f"dstart({s},{a},{term},{ds}).dgoal({s},{a},{term},{dg}).")
-        return "\n".join(out)
+                if keep is not None and n in sa.graph.vertex and sa.graph.vertex[n] not in keep:
+                    continue
+                sent.add(n)
+                out.append(f"dd({s},{i},{self._node_term(s, i, n)},{ds},{dg}).")
+        return out
 
     def _lower_bound(self, k: int, agents: Iterable[StageAgent]) -> tuple[int, str | None]:
         lb = k
@@ -325,6 +358,7 @@ class FastSession:
             self._query = None
         stage = _Stage(s, k, {sa.agent.id: sa for sa in agents})
         self._stage = stage
+        self._dd_sent: dict[AgentId, set[Node]] = {}
         if not agents:
             stats.total_s = time.perf_counter() - started
             plan = self._merge(prefix, {}, k)
@@ -495,7 +529,8 @@ class FastSession:
             self._query = None
         self._attempt += 1
         n = self._attempt
-        facts = [f"delay({s},{n},{i},{d})." for i, d in delays.items()]
+        facts = self._distance_facts(s, delays, narrow)
+        facts += [f"delay({s},{n},{i},{d})." for i, d in delays.items()]
         facts += [f"narrowed({s},{n},{i})." for i in narrow]
         facts += [f"keep({s},{n},{i},{self.vid(v)})." for i, vs in narrow.items() for v in vs]
         stage = self._stage

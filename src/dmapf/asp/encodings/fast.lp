@@ -3,8 +3,9 @@
 % Same meaning as the paper's encoding (encodings/paper/), built so that grounding is small:
 %  * an agent A gets an atom at(s,h,A,N,T) only for nodes N it can reach by time T from where
 %    it is at the stage's start K and from which it can still reach its goal by the horizon h:
-%    dstart/dgoal are breadth-first distances computed once per agent and stage by the driver,
-%    so a cell (N,T) exists iff K + dstart(N) <= T <= h - dgoal(N);
+%    dstart/dgoal are breadth-first distances computed once per agent and stage by the driver
+%    (one fact dd(s,A,N,dstart,dgoal) per node that has both), so a cell (N,T) exists iff
+%    K + dstart(N) <= T <= h - dgoal(N);
 %  * that pruning depends on h, so step(s,a,h) grounds the whole pruned window of stage s for
 %    horizon h (attempt a), guarded by the external query(s,a): the driver raises h from the
 %    stage's lower bound and releases query(s,a) before the next attempt, which switches that
@@ -52,10 +53,10 @@ link(s,p(s,A,I),p(s,A,I+1)) :- pathnode(s,A,I,_), pathnode(s,A,I+1,_).
 % mode then waits at its goal)
 end(s,a,A,K+L+D) :- delay(s,a,A,D), dist(s,A,L), stagetime(s,K), K+L+D < h.
 end(s,a,A,h) :- delay(s,a,A,D), dist(s,A,L), stagetime(s,K), K+L+D >= h.
-cell(s,a,A,N,T) :- dstart(s,A,N,S), dgoal(s,A,N,G), dist(s,A,L), delay(s,a,A,D), S+G <= L+D,
+cell(s,a,A,N,T) :- dd(s,A,N,S,G), dist(s,A,L), delay(s,a,A,D), S+G <= L+D,
                    end(s,a,A,E), stagetime(s,K), T = K+S..E-G, not narrowed(s,a,A).
 % a narrowed attempt keeps an old agent near its previous path (keep/4 facts of the attempt)
-cell(s,a,A,N,T) :- narrowed(s,a,A), keep(s,a,A,N), dstart(s,A,N,S), dgoal(s,A,N,G), dist(s,A,L),
+cell(s,a,A,N,T) :- narrowed(s,a,A), keep(s,a,A,N), dd(s,A,N,S,G), dist(s,A,L),
                    delay(s,a,A,D), S+G <= L+D, end(s,a,A,E), stagetime(s,K), T = K+S..E-G.
 cell(s,a,A,N,T) :- stay, goal(s,A,N), dist(s,A,L), stagetime(s,K), T = K+L..h.
 
@@ -68,7 +69,7 @@ at(s,a,A,N,K) :- stagetime(s,K), cell(s,a,A,N,K), query(s,a).
     cell(s,a,A,M,P), P < h, at(s,a,A,M,P), not vanishgoal(s,A,M).
 at(s,a,A,N,T) :- go(s,a,A,_,N,T).
 
-% no obstacles: cells are never created on blocked vertices (dstart is undefined there).
+% no obstacles: cells are never created on blocked vertices (they have no dd facts).
 % Tunnels as constraints (tc): an old agent never visits a vertex forbidden to it.
 :- oc(s,a,V,T,A,N), forbidden(s,A,V), at(s,a,A,N,T).
 
