@@ -500,6 +500,8 @@ class FastSession:
             if node not in g.vertex:
                 return None
             nodes.append(node)
+        while len(nodes) > 1 and nodes[-2] == nodes[-1]:
+            nodes.pop()  # its waits at the goal after its last arrival (stay mode)
         return nodes
 
     def _corridors(self, agents: list[StageAgent]) -> dict[AgentId, frozenset[Vertex]]:
