@@ -127,6 +127,40 @@ def exp1_tables(results: dict[str, list[dict[str, Any]]]) -> list[str]:
     return out
 
 
+def tplp_agreement(recs: list[dict[str, Any]]) -> str:
+    """Stage rows of the appendix tables that dmapf ran, and on how many every method's makespan
+    equals the paper's (bases: stage 0 of every run on that base)."""
+    paper = paper_exp1(PAPER.read_text(encoding="utf-8"))
+    runs = runs_of(r for r in recs if r.get("experiment") == "exp1")
+    compared = equal = 0
+    differ: list[str] = []
+    for p in paper:
+        g, inst = p["group"], p["instance"]
+        num = inst.split("-")[1]
+        if inst.startswith("Base"):
+            files = [f"exp1/g{g}-instance{i}.yaml" for i in ((1, 2) if num == "1" else (3, 4, 5))]
+            n = 0
+        else:
+            files = [f"exp1/g{g}-instance{num}.yaml"]
+            n = 1 + [q for q in paper if q["group"] == g and q["instance"] == inst].index(p)
+        ours = {
+            r.get("makespan")
+            for (f, _), run in runs.items()
+            if f in files
+            for r in run
+            if r.get("stage") == n and r.get("status") == "ok"
+        }
+        if not ours:
+            continue
+        compared += 1
+        if ours == {p["makespan"]}:
+            equal += 1
+        else:
+            differ.append(f"g{g} {inst} k={p['k']}: TPLP {p['makespan']}, dmapf {sorted(ours)}")
+    tail = ("; differing: " + "; ".join(differ)) if differ else ""
+    return f"Appendix C stage rows that dmapf ran: {compared}; makespan equal to the paper's: {equal}{tail}."
+
+
 def bases_table(folder: Path) -> list[str]:
     """Standalone MAPF solves of the ten bases (``dmapf solve --stats``) next to the paper's stage 0."""
     import json
@@ -208,6 +242,21 @@ def stage_ratios(fast: list[dict[str, Any]], paper: list[dict[str, Any]], experi
     return out
 
 
+def makespan_agreement(fast: list[dict[str, Any]], paper: list[dict[str, Any]], experiment: str) -> str:
+    """How many stages both encodings solved, and on how many their makespans are equal."""
+    a = runs_of(r for r in fast if r.get("experiment") == experiment)
+    b = runs_of(r for r in paper if r.get("experiment") == experiment)
+    both = equal = 0
+    for key, run in b.items():
+        mine = {r.get("stage"): r for r in a.get(key, [])}
+        for r in run:
+            f = mine.get(r.get("stage"))
+            if r.get("status") == "ok" and f is not None and f.get("status") == "ok":
+                both += 1
+                equal += r.get("makespan") == f.get("makespan")
+    return f"Stages solved by both encodings: {both}; with equal makespans: {equal}."
+
+
 def main(argv: list[str]) -> None:
     by_exp: dict[str, dict[str, list[dict[str, Any]]]] = defaultdict(dict)
     for folder in argv:
@@ -226,17 +275,21 @@ def main(argv: list[str]) -> None:
     if "exp1" in by_exp:
         out += ["### Experiment 1 per stage", ""]
         out += exp1_tables(by_exp["exp1"])
+        for enc, recs in by_exp["exp1"].items():
+            out += [f"{enc}: {tplp_agreement(recs)}", ""]
         out += ["### Experiment 1 median total time per run", ""]
         out += [*medians(by_exp["exp1"], "exp1", EXP1_METHODS), ""]
         if {"fast", "paper"} <= set(by_exp["exp1"]):
             out += [*paired_ratio(by_exp["exp1"]["fast"], by_exp["exp1"]["paper"], "exp1"), ""]
             out += [*stage_ratios(by_exp["exp1"]["fast"], by_exp["exp1"]["paper"], "exp1"), ""]
+            out += [makespan_agreement(by_exp["exp1"]["fast"], by_exp["exp1"]["paper"], "exp1"), ""]
     if "exp2" in by_exp:
         out += ["### Experiment 2 median total time per run", ""]
         out += [*medians(by_exp["exp2"], "exp2", EXP2_METHODS), ""]
         if {"fast", "paper"} <= set(by_exp["exp2"]):
             out += [*paired_ratio(by_exp["exp2"]["fast"], by_exp["exp2"]["paper"], "exp2"), ""]
             out += [*stage_ratios(by_exp["exp2"]["fast"], by_exp["exp2"]["paper"], "exp2"), ""]
+            out += [makespan_agreement(by_exp["exp2"]["fast"], by_exp["exp2"]["paper"], "exp2"), ""]
     print("\n".join(out))
 
 

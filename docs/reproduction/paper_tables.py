@@ -10,7 +10,7 @@ import re
 import sys
 from pathlib import Path
 
-PAPER = Path("/work/shared/paper/dmapf-multishot-asp-tunnels.tex")
+PAPER = Path(__file__).resolve().parents[3] / "shared" / "paper" / "dmapf-multishot-asp-tunnels.tex"
 ROW = re.compile(
     r"\\centering k=(\d+) (\d+)~agents\}&\s*\\multirow\{3\}\{[^}]*\}\{\\centering (\d+)\}\s*&(.*?)\\\\"
 )
