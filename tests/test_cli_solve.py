@@ -246,3 +246,19 @@ def test_refuses_to_overwrite_without_force(tmp_path: Path) -> None:
     forced = invoke("solve", inst_path, "-o", plan_path, "--force")
     assert forced.exit_code == 0, forced.stderr
     valid(load_instance(inst_path), plan_path)
+
+
+def test_a_refused_event_names_the_instance_file(tmp_path: Path) -> None:
+    """Agent 1 vanishes at its goal at time 2, so its leave at time 4 cannot be honoured."""
+    inst = tmp_path / "gone.yaml"
+    inst.write_text(
+        "grid: {width: 3, height: 1, obstacles: []}\n"
+        "agents: [{id: 1, start: [0, 0], goal: [2, 0]}]\n"
+        "events: [{time: 4, leave: [1]}]\n"
+        "settings: {at_goal: vanish}\n",
+        encoding="utf-8",
+    )
+    out = tmp_path / "plan.json"
+    line = one_line_error(invoke("solve", inst, "-o", out), 2, str(inst), "events[0].leave[0]", "vanished")
+    assert line.startswith(f"dmapf: error: {inst}: ")
+    assert not out.exists()

@@ -264,7 +264,10 @@ def solve_command(
     if trace_dir is not None and not force and any(trace_dir.glob("stage-*.json")):
         raise BadInput("holds stage files already; pass --force to overwrite them", source=str(trace_dir))
     instance = load_instance(instance_path)
-    result = run(instance, method=spec, encoding=encoding, timeout=timeout, max_horizon=max_horizon)
+    try:
+        result = run(instance, method=spec, encoding=encoding, timeout=timeout, max_horizon=max_horizon)
+    except BadInput as exc:  # an event the executed plan cannot honour: name the file it came from
+        raise exc.located(source=str(instance_path)) from None
     for rec in result.stages:
         click.echo(_stage_line(rec))
     if stats_path is not None:

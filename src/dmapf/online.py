@@ -12,7 +12,7 @@ happen, read the current plan); :func:`run` replays an instance file's events th
 from __future__ import annotations
 
 import time
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field, replace
 from typing import Any
 
@@ -199,6 +199,16 @@ class OnlineRun:
         self.time = k
         return self._record(outcome, k, before, old, len(old) + len(event.join), len(event.join))
 
+    def replay(self, on_stage: Callable[[StageRecord], None] | None = None) -> None:
+        """The batch run's monitor: observe the instance's events in order while the plan holds,
+        passing each stage's record to ``on_stage``. A refused event raises BadInput."""
+        for n, event in enumerate(self.instance.events):
+            if self.status is not Status.OK:
+                break
+            rec = self.observe(event, n)
+            if on_stage is not None:
+                on_stage(rec)
+
     def result(self) -> RunResult:
         costs = None
         if self.plan is not None and self.status is Status.OK:
@@ -353,8 +363,5 @@ def run(
         solver_args=solver_args,
     )
     online.start()
-    for n, event in enumerate(instance.events):
-        if online.status is not Status.OK:
-            break
-        online.observe(event, n)
+    online.replay()
     return online.result()

@@ -57,6 +57,7 @@ class AgentGraph:
     links: dict[Node, list[Node]]
     forbidden: frozenset[Vertex] = frozenset()
     restriction: str = ""  # what confines the agent, for messages
+    along_path: bool = False  # Revise-and-Augment: the nodes are indices into its remaining path
 
     def bfs(self, source: Node, reverse: bool = False) -> dict[Node, int]:
         graph = self.links
@@ -92,6 +93,8 @@ class _Stage:
     index: int
     time: int
     agents: dict[AgentId, StageAgent] = field(default_factory=dict)
+    dd_sent: dict[AgentId, set[Node]] = field(default_factory=dict)  # nodes with dd facts sent
+    corridors: dict[AgentId, frozenset[Vertex]] | None = None  # see FastSession._corridors
 
 
 class FastSession:
@@ -214,7 +217,8 @@ class FastSession:
             if pos is None:
                 links[OUT] = [("p", 0)]
                 begin = OUT
-            return AgentGraph(begin, ("p", len(path) - 1), vertex, links, restriction=" along its path")
+            goal: Node = ("p", len(path) - 1)
+            return AgentGraph(begin, goal, vertex, links, restriction=" along its path", along_path=True)
         allowed: frozenset[Vertex] | None = None
         forbidden: frozenset[Vertex] = frozenset()
         if tunnel is not None:
@@ -224,16 +228,9 @@ class FastSession:
                 forbidden = frozenset(v for v in grid.cells() if v not in tunnel)
         if allowed is None:  # the free grid, shared by the agents of the stage (never mutated)
             vertex, shared = self._free_grid(blocked)
-            links = dict(shared)
         else:
-            vertex = {}
-            for v in grid.cells():
-                if v not in blocked and v in allowed:
-                    vertex[("v", self.vid(v))] = v
-            links = {
-                n: [m for u in grid.neighbours(v) if (m := ("v", self.vid(u))) in vertex]
-                for n, v in vertex.items()
-            }
+            vertex, shared = self._grid_graph(v for v in allowed if v not in blocked)
+        links = dict(shared)  # a copy: the outside node is added below
         start = ("v", self.vid(a.start))
         if pos is None:
             begin = OUT
@@ -243,16 +240,20 @@ class FastSession:
         inside = " inside its tunnel" if tunnel is not None else ""
         return AgentGraph(begin, ("v", self.vid(a.goal)), vertex, links, forbidden, inside)
 
+    def _grid_graph(self, cells: Iterable[Vertex]) -> tuple[dict[Node, Vertex], dict[Node, list[Node]]]:
+        """The nodes of ``cells`` and the grid links between them."""
+        vertex = {("v", self.vid(v)): v for v in cells}
+        links = {
+            n: [m for u in self.grid.neighbours(v) if (m := ("v", self.vid(u))) in vertex]
+            for n, v in vertex.items()
+        }
+        return vertex, links
+
     def _free_grid(self, blocked: frozenset[Vertex]) -> tuple[dict[Node, Vertex], dict[Node, list[Node]]]:
-        """The nodes and links of the grid without ``blocked`` (computed once per obstacle set)."""
+        """The graph of the grid without ``blocked`` (computed once per obstacle set)."""
         if self._grid_cache is None or self._grid_cache[0] != blocked:
-            grid = self.grid
-            vertex = {("v", self.vid(v)): v for v in grid.cells() if v not in blocked}
-            links = {
-                n: [m for u in grid.neighbours(v) if (m := ("v", self.vid(u))) in vertex]
-                for n, v in vertex.items()
-            }
-            self._grid_cache = (blocked, vertex, links)
+            graph = self._grid_graph(v for v in self.grid.cells() if v not in blocked)
+            self._grid_cache = (blocked, *graph)
         return self._grid_cache[1], self._grid_cache[2]
 
     def _node_term(self, s: int, a: AgentId, n: Node) -> str:
@@ -322,7 +323,7 @@ class FastSession:
             sa = stage.agents[i]
             slack = sa.dgoal[sa.graph.begin] + bound
             keep = narrow.get(i)
-            sent = self._dd_sent.setdefault(i, set())
+            sent = stage.dd_sent.setdefault(i, set())
             for n, ds in sa.dstart.items():
                 dg = sa.dgoal.get(n)
                 if dg is None or ds + dg > slack or n in sent:
@@ -358,7 +359,6 @@ class FastSession:
             self._query = None
         stage = _Stage(s, k, {sa.agent.id: sa for sa in agents})
         self._stage = stage
-        self._dd_sent: dict[AgentId, set[Node]] = {}
         if not agents:
             stats.total_s = time.perf_counter() - started
             plan = self._merge(prefix, {}, k)
@@ -428,7 +428,7 @@ class FastSession:
             return [(hint.delays, hint.narrow), last]
         first = self._first_delay()
         tries: list[tuple[dict[AgentId, int], dict[AgentId, frozenset[Vertex]]]] = []
-        narrow = self._corridors(agents) if s > 0 and first < full else {}
+        narrow = self._corridors() if s > 0 and first < full else {}
         if narrow:
             tries.append(({i: first for i in ids}, narrow))
         tries += [({i: d for i in ids}, {}) for d in (first, 2 * first) if d < full][len(tries) :]
@@ -473,7 +473,7 @@ class FastSession:
         narrow = {}
         for sa in agents:
             g = sa.graph
-            if all(n[0] != "p" for n in g.vertex):  # on the grid: a corridor around its path
+            if not g.along_path:  # on the grid: a corridor around its path
                 on_grid = [g.vertex[n] for n in paths[sa.agent.id] if n in g.vertex]
                 narrow[sa.agent.id] = tunnel_vertices(self.grid, on_grid, HINT_WIDTH)
         return _Hint(horizon, delays, narrow)
@@ -484,7 +484,6 @@ class FastSession:
         if r is None:
             return None
         g = sa.graph
-        along_path = any(n[0] == "p" for n in g.vertex)  # revise: nodes are path indices
         nodes: list[Node] = []
         index = 0
         for t in range(k, max(k, r.end_time) + 1):
@@ -493,7 +492,7 @@ class FastSession:
                 continue
             v = r.path[min(t, r.end_time) - r.start_time]
             node: Node = ("v", self.vid(v))
-            if along_path:
+            if g.along_path:
                 while ("p", index) in g.vertex and g.vertex[("p", index)] != v:
                     index += 1
                 node = ("p", index)
@@ -504,16 +503,18 @@ class FastSession:
             nodes.pop()  # its waits at the goal after its last arrival (stay mode)
         return nodes
 
-    def _corridors(self, agents: list[StageAgent]) -> dict[AgentId, frozenset[Vertex]]:
-        """Old agents on the grid: the vertices near their path in the plan before the change."""
-        if self._last_plan is None:
-            return {}
-        out = {}
-        for sa in agents:
-            r = self._last_plan.by_agent.get(sa.agent.id)
-            if r is not None and all(n[0] != "p" for n in sa.graph.vertex):
-                out[sa.agent.id] = tunnel_vertices(self.grid, r.vertices(), NARROW)
-        return out
+    def _corridors(self) -> dict[AgentId, frozenset[Vertex]]:
+        """Old agents on the grid: the vertices near their path in the plan before the change
+        (computed once per stage)."""
+        stage = self._stage
+        assert stage is not None
+        if stage.corridors is None:
+            stage.corridors = {}
+            for sa in stage.agents.values():
+                r = self._last_plan.by_agent.get(sa.agent.id) if self._last_plan is not None else None
+                if r is not None and not sa.graph.along_path:
+                    stage.corridors[sa.agent.id] = tunnel_vertices(self.grid, r.vertices(), NARROW)
+        return stage.corridors
 
     def _attempt_at(
         self,

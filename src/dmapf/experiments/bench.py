@@ -148,16 +148,13 @@ def _stages_into(
     online = OnlineRun(inst, method=method, encoding=encoding, timeout=timeout, solver_args=solver_args)
     try:
         queue.put(online.start())
-        for n, event in enumerate(inst.events):
-            if online.status is not Status.OK:
-                break
-            try:
-                queue.put(online.observe(event, n))
-            except BadInput as exc:  # SPEC section 1: the executed plan cannot honour the event
-                refused = StageRecord(n + 1, event.time, method.name.value, "refused", None, 0, 0, 0)
-                refused.message = str(exc)
-                queue.put(refused)
-                break
+        online.replay(on_stage=queue.put)
+    except BadInput as exc:  # SPEC section 1: the executed plan cannot honour the event
+        n = len(online.stages)
+        time_ = inst.events[n - 1].time if 0 < n <= len(inst.events) else -1
+        refused = StageRecord(n, time_, method.name.value, "refused", None, 0, 0, 0)
+        refused.message = str(exc)
+        queue.put(refused)
     finally:
         queue.put(None)
 

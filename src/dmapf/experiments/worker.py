@@ -52,7 +52,6 @@ def stage_records(task: dict[str, Any], progress: Path | None = None) -> list[di
 
     With ``progress``, the stages finished so far are written there after each one, so that a
     run killed from outside (grounding cannot be interrupted) still tells what it did."""
-    from dmapf.asp.session import Status
     from dmapf.errors import BadInput
     from dmapf.io.instance import load_instance
     from dmapf.online import OnlineRun
@@ -74,15 +73,10 @@ def stage_records(task: dict[str, Any], progress: Path | None = None) -> list[di
     online.start()
     report_progress()
     refused = ""
-    for n, event in enumerate(inst.events):
-        if online.status is not Status.OK:
-            break
-        try:
-            online.observe(event, n)
-        except BadInput as exc:  # SPEC section 1: an event the executed plan cannot honour
-            refused = str(exc)
-            break
-        report_progress()
+    try:
+        online.replay(on_stage=lambda _: report_progress())
+    except BadInput as exc:  # SPEC section 1: an event the executed plan cannot honour
+        refused = str(exc)
     result = online.result()
     elapsed = time.monotonic() - started
     status = REFUSED if refused else str(getattr(result.status, "value", result.status))
