@@ -43,8 +43,8 @@ from dmapf.model import Agent, AgentId, AtGoal, AtStart, Instance, Objective, Pl
 OUT: Node = ("o", 0)
 FIRST_DELAY = 2
 NARROW = 2  # width of the corridor around old agents' paths tried first after a change
-HINT_WIDTH = 0  # corridor width around each agent's prioritized path in the hint's window: its
-# vertices only (width 1 grounds 2-3x more and took 2-3x as long on the paper's bases)
+HINT_SLACK = 1  # the hint's window: each agent on its prioritized path's nodes, at most this many
+# steps before or after that plan's visits (0 for an old agent that keeps its previous plan)
 
 
 @dataclass
@@ -311,27 +311,31 @@ class FastSession:
                 out.append(f"home({s},{a},{sa.home_since}).")
         return "\n".join(out)
 
-    def _distance_facts(
-        self, s: int, delays: dict[AgentId, int], narrow: dict[AgentId, frozenset[Vertex]]
-    ) -> list[str]:
+    def _distance_facts(self, s: int, attempt: _Attempt) -> list[str]:
         """``dd`` facts of the nodes an attempt may use that no earlier attempt of the stage sent:
-        nodes with dstart + dgoal <= dist + the agent's delay bound, inside its corridor if any."""
+        nodes with dstart + dgoal <= dist + the agent's delay bound, inside its corridor if any,
+        or the nodes of its spans."""
         stage = self._stage
         assert stage is not None
         out = []
-        for i, bound in delays.items():
+        for i, bound in attempt.delays.items():
             sa = stage.agents[i]
-            slack = sa.dgoal[sa.graph.begin] + bound
-            keep = narrow.get(i)
             sent = stage.dd_sent.setdefault(i, set())
-            for n, ds in sa.dstart.items():
-                dg = sa.dgoal.get(n)
-                if dg is None or ds + dg > slack or n in sent:
-                    continue
-                if keep is not None and n in sa.graph.vertex and sa.graph.vertex[n] not in keep:
-                    continue
-                sent.add(n)
-                out.append(f"dd({s},{i},{self._node_term(s, i, n)},{ds},{dg}).")
+            if i in attempt.spans:
+                nodes: Iterable[Node] = (n for n, _, _ in attempt.spans[i])
+            else:
+                slack = sa.dgoal[sa.graph.begin] + bound
+                keep = attempt.narrow.get(i)
+                nodes = (
+                    n
+                    for n, ds in sa.dstart.items()
+                    if ds + sa.dgoal.get(n, slack + 1) <= slack
+                    and (keep is None or n not in sa.graph.vertex or sa.graph.vertex[n] in keep)
+                )
+            for n in nodes:
+                if n not in sent:
+                    sent.add(n)
+                    out.append(f"dd({s},{i},{self._node_term(s, i, n)},{sa.dstart[n]},{sa.dgoal[n]}).")
         return out
 
     def _lower_bound(self, k: int, agents: Iterable[StageAgent]) -> tuple[int, str | None]:
@@ -380,11 +384,11 @@ class FastSession:
         while (h := search.next()) is not None:
             full = h - k - min_dist  # a delay bound this large cuts nothing
             status = Status.UNSAT
-            for delays, narrow in self._attempts(h, full, s, agents, hint):
+            for attempt in self._attempts(h, full, s, agents, hint):
                 if ctlx.expired(deadline):
                     status = Status.TIMEOUT
                     break
-                status, symbols = self._attempt_at(s, h, delays, narrow, deadline, stats)
+                status, symbols = self._attempt_at(s, h, attempt, deadline, stats)
                 if status is Status.OK:
                     positions = self._decode(s, symbols)
                     missing = [sa.agent.id for sa in agents if not positions.get(sa.agent.id)]
@@ -410,30 +414,28 @@ class FastSession:
             msg = "timed out while optimising the cost: the best plan found is returned"
         return StageOutcome(Status.OK, plans[search.best], stats, makespan=search.best, message=msg)
 
-    def _attempts(
-        self, h: int, full: int, s: int, agents: list[StageAgent], hint: _Hint | None
-    ) -> list[tuple[dict[AgentId, int], dict[AgentId, frozenset[Vertex]]]]:
-        """The attempts at one horizon: (delay bound per agent, narrowed agents), the last cutting nothing.
+    def _attempts(self, h: int, full: int, s: int, agents: list[StageAgent], hint: _Hint | None) -> list[_Attempt]:
+        """The attempts at one horizon, the last cutting nothing.
 
-        At the horizon of the prioritized plan (the hint), its delays give a window that holds a
-        plan. Elsewhere: a horizon that has a plan usually has one with small delays, found on a
+        At the horizon of the prioritized plan (the hint), the cells near that plan's schedule
+        form a window that holds a plan. Elsewhere: a horizon that has a plan usually has one with small delays, found on a
         small ground program; and after a change, usually one where the old agents stay near their
         previous paths (a corridor of width NARROW around them): that is tried first. Proving that a
         horizon has no plan needs the full window, so after two small attempts the search goes
         straight to it. Any plan found is a plan of the method: each attempt only removes cells.
         """
         ids = [sa.agent.id for sa in agents]
-        last: tuple[dict[AgentId, int], dict[AgentId, frozenset[Vertex]]] = ({i: full for i in ids}, {})
+        last = _Attempt({i: full for i in ids})
         if hint is not None and h == hint.horizon:
-            return [(hint.delays, hint.narrow), last]
+            return [_Attempt(hint.delays, spans=hint.spans), last]
         first = self._first_delay()
-        tries: list[tuple[dict[AgentId, int], dict[AgentId, frozenset[Vertex]]]] = []
+        tries: list[_Attempt] = []
         narrow = self._corridors() if s > 0 and first < full else {}
         if narrow:
-            tries.append(({i: first for i in ids}, narrow))
-        tries += [({i: d for i in ids}, {}) for d in (first, 2 * first) if d < full][len(tries) :]
+            tries.append(_Attempt({i: first for i in ids}, narrow))
+        tries += [_Attempt({i: d for i in ids}) for d in (first, 2 * first) if d < full][len(tries) :]
         if hint is not None:  # the delays the prioritized plan needed at its (later) horizon
-            tries.append(({i: min(full, max(2 * first, d)) for i, d in hint.delays.items()}, {}))
+            tries.append(_Attempt({i: min(full, max(2 * first, d)) for i, d in hint.delays.items()}))
         return [*tries, last]
 
     def _hint(self, k: int, agents: list[StageAgent], lb: int, limit: int) -> _Hint | None:
@@ -467,16 +469,20 @@ class FastSession:
             return None
         horizon = max(k + len(p) - 1 for p in paths.values())
         delays = {}
-        for sa in agents:
-            lateness = len(paths[sa.agent.id]) - 1 - sa.dgoal[sa.graph.begin]
-            delays[sa.agent.id] = max(self._first_delay(), lateness)
-        narrow = {}
-        for sa in agents:
-            g = sa.graph
-            if not g.along_path:  # on the grid: a corridor around its path
-                on_grid = [g.vertex[n] for n in paths[sa.agent.id] if n in g.vertex]
-                narrow[sa.agent.id] = tunnel_vertices(self.grid, on_grid, HINT_WIDTH)
-        return _Hint(horizon, delays, narrow)
+        spans = {}
+        for sa, w in zip(agents, walkers, strict=True):
+            path = paths[w.id]
+            delays[w.id] = max(self._first_delay(), len(path) - 1 - sa.dgoal[sa.graph.begin])
+            slack = 0 if path == w.preferred else HINT_SLACK
+            visits: dict[Node, list[int]] = {}
+            for t, n in enumerate(path, start=k):
+                seen = visits.get(n)
+                if seen is None:
+                    visits[n] = [t, t]
+                else:
+                    seen[1] = t
+            spans[w.id] = [(n, t0 - slack, t1 + slack) for n, (t0, t1) in visits.items()]
+        return _Hint(horizon, delays, spans)
 
     def _previous_nodes(self, sa: StageAgent, k: int) -> list[Node] | None:
         """An old agent's nodes from ``k`` on in the plan before the change (None if it has none)."""
@@ -520,25 +526,30 @@ class FastSession:
         self,
         s: int,
         h: int,
-        delays: dict[AgentId, int],
-        narrow: dict[AgentId, frozenset[Vertex]],
+        attempt: _Attempt,
         deadline: float | None,
         stats: SolveStats,
     ) -> tuple[Status, list[clingo.Symbol]]:
-        """Ground and solve stage ``s`` at horizon ``h`` with per-agent delay bounds (a new copy)."""
+        """Ground and solve stage ``s`` at horizon ``h`` in the window of ``attempt`` (a new copy)."""
         ctl = self.control
         if self._query is not None:
             ctl.release_external(self._query)
             self._query = None
         self._attempt += 1
         n = self._attempt
-        facts = self._distance_facts(s, delays, narrow)
-        facts += [f"delay({s},{n},{i},{d})." for i, d in delays.items()]
+        narrow = attempt.narrow
+        facts = self._distance_facts(s, attempt)
+        facts += [f"delay({s},{n},{i},{d})." for i, d in attempt.delays.items()]
         facts += [f"narrowed({s},{n},{i})." for i in narrow]
         facts += [f"keep({s},{n},{i},{self.vid(v)})." for i, vs in narrow.items() for v in vs]
         stage = self._stage
         assert stage is not None
         facts += [f"keep({s},{n},{i},o({i}))." for i in narrow if OUT in stage.agents[i].graph.links]
+        facts += [
+            f"span({s},{n},{i},{self._node_term(s, i, m)},{t0},{t1})."
+            for i, spans in attempt.spans.items()
+            for m, t0, t1 in spans
+        ]
         ctl.add(f"attempt{n}", [], "\n".join(facts))
         a = clingo.Number(n)
         parts: list[ctlx.Part] = [("step", [clingo.Number(s), a, clingo.Number(h)]), (f"attempt{n}", [])]
@@ -598,11 +609,24 @@ class FastSession:
 
 @dataclass
 class _Hint:
-    """What a prioritized plan tells the search: a horizon with a plan inside these bounds."""
+    """What a prioritized plan tells the search: a horizon with a plan inside these spans.
+
+    ``delays``: how late each agent arrives in that plan; ``spans``: each agent's nodes with
+    the times around its visits, (node, first time, last time)."""
 
     horizon: int
     delays: dict[AgentId, int]
-    narrow: dict[AgentId, frozenset[Vertex]]
+    spans: dict[AgentId, list[tuple[Node, int, int]]]
+
+
+@dataclass
+class _Attempt:
+    """One attempt's window: each agent's delay bound, and (optionally) the corridors that keep
+    old agents near their previous paths, or the spans that keep agents near a prioritized plan."""
+
+    delays: dict[AgentId, int]
+    narrow: dict[AgentId, frozenset[Vertex]] = field(default_factory=dict)
+    spans: dict[AgentId, list[tuple[Node, int, int]]] = field(default_factory=dict)
 
 
 class _HorizonSearch:

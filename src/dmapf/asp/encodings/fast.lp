@@ -15,8 +15,9 @@
 %    goal by K + dist + D (dist = its shortest distance to its goal), after which it waits there.
 %    A plan found so is a plan; the driver grounds the horizon's full window (a D that cuts
 %    nothing) before it concludes that horizon h has no plan, and returns the plan of the least
-%    horizon that has one. The bounds come from a quick prioritized plan when there is one
-%    (asp/prioritized.py), so that the first window already holds a plan.
+%    horizon that has one. A quick prioritized plan (asp/prioritized.py) gives the first
+%    horizon to try and its window: each agent only on the nodes of its prioritized path, within
+%    a step of that plan's visits (span/6 facts), so that the first window already holds a plan.
 %    (A band-incremental variant that shared layers across horizons re-grounded its conflict
 %    aggregates over ever-growing domains and was slower: see docs/benchmarks.md.)
 %  * positions need no "exactly one per time" rule: from each position exactly one move (or
@@ -54,10 +55,14 @@ link(s,p(s,A,I),p(s,A,I+1)) :- pathnode(s,A,I,_), pathnode(s,A,I+1,_).
 end(s,a,A,K+L+D) :- delay(s,a,A,D), dist(s,A,L), stagetime(s,K), K+L+D < h.
 end(s,a,A,h) :- delay(s,a,A,D), dist(s,A,L), stagetime(s,K), K+L+D >= h.
 cell(s,a,A,N,T) :- dd(s,A,N,S,G), dist(s,A,L), delay(s,a,A,D), S+G <= L+D,
-                   end(s,a,A,E), stagetime(s,K), T = K+S..E-G, not narrowed(s,a,A).
+                   end(s,a,A,E), stagetime(s,K), T = K+S..E-G, not narrowed(s,a,A), not spanned(s,a,A).
 % a narrowed attempt keeps an old agent near its previous path (keep/4 facts of the attempt)
 cell(s,a,A,N,T) :- narrowed(s,a,A), keep(s,a,A,N), dd(s,A,N,S,G), dist(s,A,L),
                    delay(s,a,A,D), S+G <= L+D, end(s,a,A,E), stagetime(s,K), T = K+S..E-G.
+% the attempt at the prioritized plan's horizon keeps each agent near that plan's schedule:
+% span(s,a,A,N,T0,T1), node N from T0 to T1 (its visits, widened by a slack)
+spanned(s,a,A) :- span(s,a,A,_,_,_).
+cell(s,a,A,N,T) :- span(s,a,A,N,T0,T1), dd(s,A,N,S,G), stagetime(s,K), T = T0..T1, K+S <= T, T <= h-G.
 cell(s,a,A,N,T) :- stay, goal(s,A,N), dist(s,A,L), stagetime(s,K), T = K+L..h.
 
 % the start position at the stage's time; then from every position one move (or wait) to a
