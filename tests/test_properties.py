@@ -15,6 +15,7 @@ from hypothesis import strategies as st
 from dmapf.asp.fast import FastSession
 from dmapf.asp.session import MethodName, MethodSpec, Status, TunnelImpl
 from dmapf.errors import BadInput
+from dmapf.methods.tunnels import tunnel_vertices
 from dmapf.model import Agent, AtGoal, AtStart, Event, Grid, Instance, Settings, Vertex, check_instance
 from dmapf.online import OnlineRun, RunResult
 from dmapf.validate import validate
@@ -166,3 +167,27 @@ def test_every_method_gives_valid_plans(inst: Instance) -> None:
         for result in results.values():
             assert result.costs is not None
             assert replan.costs.makespan <= result.costs.makespan
+
+
+@settings(max_examples=100, deadline=None)
+@given(
+    st.integers(1, 7),
+    st.integers(1, 7),
+    st.lists(st.tuples(st.integers(0, 6), st.integers(0, 6)), min_size=1, max_size=6),
+    st.integers(0, 9),
+    st.sampled_from(["manhattan", "graph"]),
+)
+def test_tunnel_vertices_are_the_cells_within_the_width(
+    width: int, height: int, raw: list[tuple[int, int]], w: int, metric: str
+) -> None:
+    """Manhattan: every in-grid cell within ``w`` of a path vertex; graph: the same on a grid
+    without walls (breadth-first distance there is the Manhattan distance)."""
+    grid = Grid(width, height)
+    path = [(x % width, y % height) for x, y in raw]
+    expected = {
+        (x, y)
+        for x in range(width)
+        for y in range(height)
+        if min(abs(x - px) + abs(y - py) for px, py in path) <= w
+    }
+    assert tunnel_vertices(grid, path, w, metric) == expected

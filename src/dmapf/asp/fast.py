@@ -41,6 +41,7 @@ from dmapf.methods.tunnels import tunnel_vertices
 from dmapf.model import Agent, AgentId, AtGoal, AtStart, Instance, Objective, Plan, Traversal, Vertex
 
 OUT: Node = ("o", 0)
+Cells = tuple[frozenset[Vertex] | None, frozenset[Vertex]]  # a tunnel (None: the grid), the blocked vertices
 FIRST_DELAY = 2
 NARROW = 2  # width of the corridor around old agents' paths tried first after a change
 HINT_SLACK = 1  # the hint's window: each agent on its prioritized path's nodes, at most this many
@@ -55,9 +56,12 @@ class AgentGraph:
     goal: Node
     vertex: dict[Node, Vertex]
     links: dict[Node, list[Node]]
-    forbidden: frozenset[Vertex] = frozenset()
+    confined: frozenset[Vertex] | None = None  # tc: the tunnel; constraints forbid the other vertices
     restriction: str = ""  # what confines the agent, for messages
     along_path: bool = False  # Revise-and-Augment: the nodes are indices into its remaining path
+    # on the grid: (its tunnel or None, the blocked vertices), the key of the shared, symmetric
+    # graph whose links its own extend by the way in from outside
+    cells: Cells | None = None
 
     def bfs(self, source: Node, reverse: bool = False) -> dict[Node, int]:
         graph = self.links
@@ -117,7 +121,8 @@ class FastSession:
         self._query: clingo.Symbol | None = None
         self._attempt = 0  # numbers the step(s,a,h) parts of the whole run
         self._last_plan: Plan | None = None  # the plan of the last stage solved
-        self._grid_cache: tuple[frozenset[Vertex], dict[Node, Vertex], dict[Node, list[Node]]] | None = None
+        self._graph_cache: dict[Cells, tuple[dict[Node, Vertex], dict[Node, list[Node]]]] = {}
+        self._dgoal_cache: dict[tuple[Cells, Node], dict[Node, int]] = {}
         self.hint_misses = 0  # hints whose window had no plan: a bug (the tests check it stays 0)
         self._base_stats = SolveStats()
         self._ground_base()
@@ -193,9 +198,25 @@ class FastSession:
         home: int | None = None,
     ) -> StageAgent:
         graph = self._agent_graph(a, pos, blocked, tunnel, path)
-        return StageAgent(
-            a, graph, graph.bfs(graph.begin), graph.bfs(graph.goal, reverse=True), home_since=home
-        )
+        return StageAgent(a, graph, graph.bfs(graph.begin), self._dgoal(graph), home_since=home)
+
+    def _dgoal(self, g: AgentGraph) -> dict[Node, int]:
+        """Each node's distance to the goal. On the grid (or a tunnel) the links go both ways, so
+        the distances are those from the goal, computed once per goal and graph; the way in from
+        outside adds one step."""
+        if g.cells is None:
+            return g.bfs(g.goal, reverse=True)
+        key = (g.cells, g.goal)
+        dist = self._dgoal_cache.get(key)
+        if dist is None:
+            dist = self._dgoal_cache[key] = g.bfs(g.goal)
+        if OUT not in g.links:
+            return dist
+        dist = dict(dist)
+        entries = [dist[n] for n in g.links[OUT] if n in dist]
+        if entries:
+            dist[OUT] = 1 + min(entries)
+        return dist
 
     def _agent_graph(
         self,
@@ -205,7 +226,6 @@ class FastSession:
         tunnel: frozenset[Vertex] | None,
         path: tuple[Vertex, ...] | None,
     ) -> AgentGraph:
-        grid = self.grid
         if path is not None and self.method.name is MethodName.REVISE:
             # Revise-and-Augment: the line of the remaining path, each index a node
             vertex = {("p", i): v for i, v in enumerate(path) if v not in blocked}
@@ -220,16 +240,14 @@ class FastSession:
             goal: Node = ("p", len(path) - 1)
             return AgentGraph(begin, goal, vertex, links, restriction=" along its path", along_path=True)
         allowed: frozenset[Vertex] | None = None
-        forbidden: frozenset[Vertex] = frozenset()
+        confined: frozenset[Vertex] | None = None
         if tunnel is not None:
             if self.method.tunnels is TunnelImpl.TG:
                 allowed = tunnel
             else:
-                forbidden = frozenset(v for v in grid.cells() if v not in tunnel)
-        if allowed is None:  # the free grid, shared by the agents of the stage (never mutated)
-            vertex, shared = self._free_grid(blocked)
-        else:
-            vertex, shared = self._grid_graph(v for v in allowed if v not in blocked)
+                confined = tunnel
+        cells = (allowed, blocked)
+        vertex, shared = self._shared_graph(cells)  # never mutated
         links = dict(shared)  # a copy: the outside node is added below
         start = ("v", self.vid(a.start))
         if pos is None:
@@ -238,7 +256,7 @@ class FastSession:
         else:
             begin = ("v", self.vid(pos))
         inside = " inside its tunnel" if tunnel is not None else ""
-        return AgentGraph(begin, ("v", self.vid(a.goal)), vertex, links, forbidden, inside)
+        return AgentGraph(begin, ("v", self.vid(a.goal)), vertex, links, confined, inside, cells=cells)
 
     def _grid_graph(self, cells: Iterable[Vertex]) -> tuple[dict[Node, Vertex], dict[Node, list[Node]]]:
         """The nodes of ``cells`` and the grid links between them."""
@@ -249,12 +267,14 @@ class FastSession:
         }
         return vertex, links
 
-    def _free_grid(self, blocked: frozenset[Vertex]) -> tuple[dict[Node, Vertex], dict[Node, list[Node]]]:
-        """The graph of the grid without ``blocked`` (computed once per obstacle set)."""
-        if self._grid_cache is None or self._grid_cache[0] != blocked:
-            graph = self._grid_graph(v for v in self.grid.cells() if v not in blocked)
-            self._grid_cache = (blocked, *graph)
-        return self._grid_cache[1], self._grid_cache[2]
+    def _shared_graph(self, cells: Cells) -> tuple[dict[Node, Vertex], dict[Node, list[Node]]]:
+        """The graph of a tunnel (the grid if None) without the blocked vertices, computed once."""
+        graph = self._graph_cache.get(cells)
+        if graph is None:
+            allowed, blocked = cells
+            within = self.grid.cells() if allowed is None else allowed
+            graph = self._graph_cache[cells] = self._grid_graph(v for v in within if v not in blocked)
+        return graph
 
     def _node_term(self, s: int, a: AgentId, n: Node) -> str:
         kind, i = n
@@ -305,8 +325,9 @@ class FastSession:
             for n, v in g.vertex.items():
                 if n[0] == "p":
                     out.append(f"pathnode({s},{a},{n[1]},{self.vid(v)}).")
-            for v in g.forbidden:
-                out.append(f"forbidden({s},{a},{self.vid(v)}).")
+            if g.confined is not None:
+                out.append(f"confined({s},{a}).")
+                out.extend(f"intunnel({s},{a},{self.vid(v)})." for v in g.confined)
             if sa.home_since is not None and sa.home_since < k:
                 out.append(f"home({s},{a},{sa.home_since}).")
         return "\n".join(out)
@@ -414,15 +435,18 @@ class FastSession:
             msg = "timed out while optimising the cost: the best plan found is returned"
         return StageOutcome(Status.OK, plans[search.best], stats, makespan=search.best, message=msg)
 
-    def _attempts(self, h: int, full: int, s: int, agents: list[StageAgent], hint: _Hint | None) -> list[_Attempt]:
+    def _attempts(
+        self, h: int, full: int, s: int, agents: list[StageAgent], hint: _Hint | None
+    ) -> list[_Attempt]:
         """The attempts at one horizon, the last cutting nothing.
 
         At the horizon of the prioritized plan (the hint), the cells near that plan's schedule
-        form a window that holds a plan. Elsewhere: a horizon that has a plan usually has one with small delays, found on a
-        small ground program; and after a change, usually one where the old agents stay near their
-        previous paths (a corridor of width NARROW around them): that is tried first. Proving that a
-        horizon has no plan needs the full window, so after two small attempts the search goes
-        straight to it. Any plan found is a plan of the method: each attempt only removes cells.
+        form a window that holds a plan. Elsewhere: a horizon that has a plan usually has one
+        with small delays, found on a small ground program; and after a change, usually one
+        where the old agents stay near their previous paths (a corridor of width NARROW around
+        them): that is tried first. Proving that a horizon has no plan needs the full window, so
+        after two small attempts the search goes straight to it. Any plan found is a plan of the
+        method: each attempt only removes cells.
         """
         ids = [sa.agent.id for sa in agents]
         last = _Attempt({i: full for i in ids})
@@ -452,7 +476,7 @@ class FastSession:
                 sa.graph.links,
                 sa.graph.vertex,
                 sa.dgoal,
-                sa.graph.forbidden,
+                sa.graph.confined,
                 self._previous_nodes(sa, k),
             )
             for sa in agents
@@ -568,23 +592,31 @@ class FastSession:
         return self.max_horizon
 
     def _decode(self, s: int, model: list[clingo.Symbol]) -> dict[AgentId, dict[int, Vertex | None]]:
+        """Each agent's node at each time of the model's ``at(s,a,A,N,T)`` atoms.
+
+        The atoms are read from their text: one call into clingo per atom, where reading the
+        arguments takes four or more."""
         stage = self._stage
         assert stage is not None
         out: dict[AgentId, dict[int, Vertex | None]] = {}
         width = self.grid.width
+        head = f"at({s},"
         for sym in model:
-            if sym.name != "at" or sym.arguments[0].number != s:
+            text = str(sym)
+            if not text.startswith(head):
                 continue
-            a = sym.arguments[2].number
-            n = sym.arguments[3]
-            t = sym.arguments[4].number
-            if n.type is clingo.SymbolType.Number:
-                v: Vertex | None = (n.number % width, n.number // width)
-            elif n.name == "p":
-                v = stage.agents[a].graph.vertex[("p", n.arguments[2].number)]
-            else:
+            _, _, agent, rest = text.split(",", 3)
+            node, _, t = rest[:-1].rpartition(",")
+            a = int(agent)
+            v: Vertex | None
+            if node[0].isdigit():
+                i = int(node)
+                v = (i % width, i // width)
+            elif node[0] == "p":  # p(s,A,I)
+                v = stage.agents[a].graph.vertex[("p", int(node[:-1].rsplit(",", 1)[1]))]
+            else:  # o(A): waiting outside
                 v = None
-            out.setdefault(a, {})[t] = v
+            out.setdefault(a, {})[int(t)] = v
         return out
 
     def _merge(self, prefix: Plan, positions: dict[AgentId, dict[int, Vertex | None]], k: int) -> Plan:

@@ -35,8 +35,24 @@ class Walker:
     links: dict[Node, list[Node]]
     vertex: dict[Node, Vertex]  # nodes absent here (waiting outside) occupy nothing
     dgoal: dict[Node, int]
-    forbidden: frozenset[Vertex] = frozenset()
+    confined: frozenset[Vertex] | None = None  # the only vertices it may visit, if any
     preferred: Sequence[Node] | None = None  # nodes from the stage's time on, tried first
+    _successors: dict[Node, list[tuple[Node, Vertex | None, int]]] = field(default_factory=dict, repr=False)
+
+    def may_visit(self, v: Vertex | None) -> bool:
+        return v is None or self.confined is None or v in self.confined
+
+    def successors(self, n: Node) -> list[tuple[Node, Vertex | None, int]]:
+        """The nodes after ``n`` (itself first: a wait) that it may visit and that reach its goal,
+        with their vertex and distance to the goal (computed once per node)."""
+        out = self._successors.get(n)
+        if out is None:
+            out = self._successors[n] = [
+                (m, self.vertex.get(m), self.dgoal[m])
+                for m in (n, *self.links.get(n, ()))
+                if m in self.dgoal and self.may_visit(self.vertex.get(m))
+            ]
+        return out
 
 
 @dataclass
@@ -152,7 +168,7 @@ def _follow(w: Walker, res: _Reservations, k: int) -> list[Node] | None:
         if prev is not None and n != prev and n not in w.links.get(prev, ()):
             return None
         v = w.vertex.get(n)
-        if v in w.forbidden or not res.can_move(w.vertex.get(prev) if prev is not None else None, v, k + i):
+        if not w.may_visit(v) or not res.can_move(w.vertex.get(prev) if prev is not None else None, v, k + i):
             return None
         prev = n
     goal = w.vertex.get(w.goal)
@@ -166,13 +182,16 @@ def _astar(w: Walker, res: _Reservations, k: int, limit: int, budget: int) -> tu
     goal_v = w.vertex.get(w.goal)
     if w.begin not in w.dgoal or not res.can_move(None, w.vertex.get(w.begin), k):
         return None, 0  # cannot reach its goal, or the ones before it need its start (following)
+    successors = w.successors
+    free, moves = res.free, res.moves
     start = (w.begin, k)
     parent: dict[tuple[Node, int], tuple[Node, int] | None] = {start: None}
     tie = 0
     heap: list[tuple[int, int, int, Node, int]] = [(k + w.dgoal[w.begin], -k, tie, w.begin, k)]
     expanded = 0
+    push, pop = heapq.heappush, heapq.heappop
     while heap:
-        _, _, _, n, t = heapq.heappop(heap)
+        _, _, _, n, t = pop(heap)
         expanded += 1
         if expanded > budget:
             return None, expanded
@@ -186,14 +205,15 @@ def _astar(w: Walker, res: _Reservations, k: int, limit: int, budget: int) -> tu
         if t >= limit:
             continue
         u = w.vertex.get(n)
-        for m in (n, *w.links.get(n, ())):
-            dg = w.dgoal.get(m)
-            if dg is None or t + 1 + dg > limit or (m, t + 1) in parent:
+        t1 = t + 1
+        for m, v, dg in successors(n):
+            f = t1 + dg
+            if f > limit or (m, t1) in parent:
                 continue
-            v = w.vertex.get(m)
-            if v in w.forbidden or not res.can_move(u, v, t + 1):
+            # res.can_move(u, v, t1), inlined: the inner loop of the whole planner
+            if v is not None and (not free(v, t1) or (u is not None and u != v and (v, u, t1) in moves)):
                 continue
-            parent[(m, t + 1)] = (n, t)
+            parent[(m, t1)] = (n, t)
             tie += 1
-            heapq.heappush(heap, (t + 1 + dg, -(t + 1), tie, m, t + 1))
+            push(heap, (f, -t1, tie, m, t1))
     return None, expanded

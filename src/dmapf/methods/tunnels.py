@@ -11,6 +11,7 @@ from __future__ import annotations
 
 from collections import deque
 from collections.abc import Iterable
+from functools import cache
 
 from dmapf.asp.session import TunnelMetric
 from dmapf.model import Grid, Vertex
@@ -33,6 +34,17 @@ def tunnel_vertices(
         raise ValueError("the tunnel width must be non-negative")
     walls = grid.obstacles if blocked is None else blocked
     graph = TunnelMetric(metric) is TunnelMetric.GRAPH
+    if not graph:  # the diamonds of radius ``width`` around the path's vertices
+        cells = set(path)
+        if width == 0:
+            return frozenset(cells)
+        w, h = grid.width, grid.height
+        return frozenset(
+            (x + dx, y + dy)
+            for x, y in cells
+            for dx, dy in _diamond(width)
+            if 0 <= x + dx < w and 0 <= y + dy < h
+        )
     dist: dict[Vertex, int] = {}
     queue: deque[Vertex] = deque()
     for v in path:
@@ -50,3 +62,11 @@ def tunnel_vertices(
             dist[n] = d + 1
             queue.append(n)
     return frozenset(dist)
+
+
+@cache
+def _diamond(width: int) -> tuple[tuple[int, int], ...]:
+    """The offsets within Manhattan distance ``width`` of the origin."""
+    return tuple(
+        (dx, dy) for dx in range(-width, width + 1) for dy in range(-(width - abs(dx)), width - abs(dx) + 1)
+    )
