@@ -106,23 +106,29 @@ def plan(
     stay: bool,
     following: bool,
     target: int | None = None,
-    budget: int = 200_000,
+    budget: int = 400_000,
     restarts: int = 20,
+    yield_after: int = 3,
 ) -> dict[int, list[Node]] | None:
     """Each walker's nodes from time ``k`` until it finally reaches its goal, or None on failure.
 
     Walkers with a preferred path go first, then the longest. An agent that finds no path (boxed
     in by the ones before it), or, while the plan's last arrival is after ``target`` (the lower
-    bound), the agent arriving last, moves to the front and planning starts again, up to
-    ``restarts`` times; the plan with the earliest last arrival is returned. ``limit`` is the
-    latest time any agent may arrive; ``budget`` caps the A* expansions of the whole call, so a
-    hard instance costs little before the driver falls back to plain attempts.
+    bound), the agent arriving last, is promoted: it goes before all but the agents promoted
+    before it (before those too if it was promoted already), and planning starts again. After
+    ``yield_after`` restarts the walkers with a preferred path yield: the others go first, and
+    promotion starts afresh. At most ``restarts`` restarts; the plan with the earliest last
+    arrival is returned. ``limit`` is the latest time any agent may arrive; ``budget`` caps the
+    A* expansions of the whole call, so a hard instance costs little before the driver falls back
+    to plain attempts.
     """
-    order = sorted(walkers, key=lambda w: (w.preferred is None, -w.dgoal.get(w.begin, 0), w.id))
+    rest = sorted(walkers, key=lambda w: (w.preferred is None, -w.dgoal.get(w.begin, 0), w.id))
+    promoted: list[Walker] = []  # in front of the rest, the first promoted first
+    order = rest
     best: dict[int, list[Node]] | None = None
     best_end = limit + 1
     left = budget
-    for _ in range(restarts + 1):
+    for attempt in range(restarts + 1):
         out, stuck, used = _one_pass(order, k, limit, left, stay, following)
         left -= used
         if out is not None:
@@ -133,9 +139,19 @@ def plan(
                 break
             stuck = max(order, key=lambda w: len(out[w.id]))
         assert stuck is not None
-        if left <= 0 or order[0] is stuck:
+        if left <= 0:
             break
-        order = [stuck, *(w for w in order if w is not stuck)]
+        if attempt + 1 == yield_after and any(w.preferred is not None for w in walkers):
+            rest = sorted(walkers, key=lambda w: (w.preferred is not None, -w.dgoal.get(w.begin, 0), w.id))
+            promoted = []
+        elif order[0] is stuck:
+            break
+        elif stuck in promoted:  # boxed in by one promoted after it: before them all
+            promoted.remove(stuck)
+            promoted.insert(0, stuck)
+        else:
+            promoted.append(stuck)
+        order = [*promoted, *(w for w in rest if w not in promoted)]
     return best
 
 
