@@ -286,3 +286,22 @@ def test_a_vanished_agent_cannot_leave() -> None:
         BadInput, match="agent 1 cannot leave at time 3: it reached its goal at time 1 and vanished"
     ):
         online.observe(inst.events[0], 0)
+
+
+@pytest.mark.parametrize("method", METHODS, ids=lambda m: m.label())
+def test_a_join_out_of_everyones_way_changes_no_old_plan(method: MethodSpec) -> None:
+    """Replanning that does not surprise: when the old agents' plans stay conflict-free and
+    optimal, every method keeps them exactly (the fast encoding's first window after a change
+    holds each such agent on its previous plan)."""
+    grid = Grid(8, 3)
+    # agent 3 needs 4 of the 7 steps: its waits could go anywhere
+    agents = (Agent(1, (0, 0), (7, 0)), Agent(2, (7, 2), (0, 2)), Agent(3, (2, 1), (6, 1)))
+    # the joiner appears behind agent 3 and goes one step: nobody passes there
+    inst = Instance(grid, agents, (Event(2, join=(Agent(4, (0, 1), (1, 1), join=2),)),), Settings())
+    check_instance(inst)
+    result = run(inst, method=method)
+    assert result.status is Status.OK and result.plan is not None
+    assert validate(inst, result.plan).ok
+    stage = result.stages[1]
+    assert stage.makespan == 7 and stage.plan_changes == 0 and stage.path_changes == 0
+    assert all(result.stage_plans[0][a] == result.plan[a] for a in (1, 2, 3))
