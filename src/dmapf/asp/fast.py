@@ -154,15 +154,17 @@ class FastSession:
     # ---- the Session protocol -------------------------------------------------------------------
 
     def solve_initial(self, deadline: float | None) -> StageOutcome:
+        started = time.perf_counter()
         agents = [
             self._stage_agent(a, a.start, self.grid.obstacles, None, None) for a in self.instance.agents
         ]
-        outcome = self._solve_stage(0, 0, agents, Plan(()), deadline)
+        outcome = self._solve_stage(0, 0, agents, Plan(()), deadline, started)
         outcome.stats.ground_s += self._base_stats.ground_s
         outcome.stats.total_s += self._base_stats.ground_s
         return outcome
 
     def solve_change(self, change: Change, deadline: float | None) -> StageOutcome:
+        started = time.perf_counter()
         k = change.time
         agents: list[StageAgent] = []
         joining = {j.id for j in change.join}
@@ -184,7 +186,7 @@ class FastSession:
             path = change.paths.get(a.id) if old else None
             agents.append(self._stage_agent(a, pos, change.blocked, tunnel, path, home))
         index = (self._stage.index + 1) if self._stage else 1
-        return self._solve_stage(index, k, agents, change.prefix, deadline)
+        return self._solve_stage(index, k, agents, change.prefix, deadline, started)
 
     # ---- one stage -----------------------------------------------------------------------------
 
@@ -372,10 +374,10 @@ class FastSession:
         return lb, None
 
     def _solve_stage(
-        self, s: int, k: int, agents: list[StageAgent], prefix: Plan, deadline: float | None
+        self, s: int, k: int, agents: list[StageAgent], prefix: Plan, deadline: float | None, started: float
     ) -> StageOutcome:
-        """Ground stage ``s`` (times k..h) and raise h from the lower bound until a plan exists."""
-        started = time.perf_counter()
+        """Ground stage ``s`` (times k..h) and raise h from the lower bound until a plan exists;
+        ``started``: when the stage's work began (its total time counts from then)."""
         stats = SolveStats()
         ctl = self.control
         # switch the previous stage off for good
