@@ -16,10 +16,13 @@ agent's tunnel (``tunnels`` with ``tg``), or the line of its remaining path (``r
 
 from __future__ import annotations
 
+import re
 import time
 from collections import deque
 from collections.abc import Iterable, Sequence
 from dataclasses import dataclass, field
+from functools import cache
+from importlib.resources import files
 
 import clingo
 
@@ -565,20 +568,21 @@ class FastSession:
         n = self._attempt
         narrow = attempt.narrow
         facts = self._distance_facts(s, attempt)
-        facts += [f"delay({s},{n},{i},{d})." for i, d in attempt.delays.items()]
-        facts += [f"narrowed({s},{n},{i})." for i in narrow]
-        facts += [f"keep({s},{n},{i},{self.vid(v)})." for i, vs in narrow.items() for v in vs]
+        facts += [f"delay_{n}({s},{n},{i},{d})." for i, d in attempt.delays.items()]
+        facts += [f"narrowed_{n}({s},{n},{i})." for i in narrow]
+        facts += [f"keep_{n}({s},{n},{i},{self.vid(v)})." for i, vs in narrow.items() for v in vs]
         stage = self._stage
         assert stage is not None
-        facts += [f"keep({s},{n},{i},o({i}))." for i in narrow if OUT in stage.agents[i].graph.links]
+        facts += [f"keep_{n}({s},{n},{i},o({i}))." for i in narrow if OUT in stage.agents[i].graph.links]
         facts += [
-            f"span({s},{n},{i},{self._node_term(s, i, m)},{t0},{t1})."
+            f"span_{n}({s},{n},{i},{self._node_term(s, i, m)},{t0},{t1})."
             for i, spans in attempt.spans.items()
             for m, t0, t1 in spans
         ]
         ctl.add(f"attempt{n}", [], "\n".join(facts))
+        ctl.add(f"step{n}", ["s", "a", "h"], _step_copy(n))
         a = clingo.Number(n)
-        parts: list[ctlx.Part] = [("step", [clingo.Number(s), a, clingo.Number(h)]), (f"attempt{n}", [])]
+        parts: list[ctlx.Part] = [(f"step{n}", [clingo.Number(s), a, clingo.Number(h)]), (f"attempt{n}", [])]
         ctlx.ground(ctl, parts, stats)
         query = clingo.Function("query", [clingo.Number(s), a])
         ctl.assign_external(query, True)
@@ -639,6 +643,31 @@ class FastSession:
                 start = before.start_time
             travs[a] = Traversal(a, start, head + tuple(inside.values()))
         return Plan.of(travs.values())
+
+
+# The step program of encodings/fast.lp, and the predicates of one attempt: those it defines and
+# those of the attempt's facts. Each attempt n grounds a copy of the program in which they are
+# renamed p_n: grounding an attempt builds the grounder's indices of its body predicates, and
+# under shared names these span every earlier attempt's atoms (a stage after a few full windows
+# grounded its small first window in 1.1 s instead of 0.05 s).
+_STEP_PROGRAM = (
+    files("dmapf.asp.encodings")
+    .joinpath("fast.lp")
+    .read_text(encoding="utf-8")
+    .split("#program step(s,a,h).")[1]
+)
+_ATTEMPT_PREDICATES = (
+    *("delay", "narrowed", "keep", "span"),  # the attempt's facts
+    *("end", "cell", "spanned", "at", "go", "oc", "vt", "sw", "ev", "reached", "done"),  # its rules
+)
+_ATTEMPT_NAME = re.compile(r"\b(" + "|".join(_ATTEMPT_PREDICATES) + r")\(")
+
+
+@cache
+def _step_copy(n: int) -> str:
+    """The step program with attempt ``n``'s own predicate names; its plan is shown as at/5."""
+    body = _ATTEMPT_NAME.sub(lambda m: f"{m.group(1)}_{n}(", _STEP_PROGRAM)
+    return f"{body}\n#show at(s,a,A,N,T) : at_{n}(s,a,A,N,T).\n"
 
 
 @dataclass

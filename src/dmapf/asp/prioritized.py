@@ -17,7 +17,8 @@ among them), then the new agents are planned around them.
 from __future__ import annotations
 
 import heapq
-from collections.abc import Sequence
+import random
+from collections.abc import Iterator, Sequence
 from dataclasses import dataclass, field
 
 from dmapf.model import Vertex
@@ -107,8 +108,7 @@ def plan(
     following: bool,
     target: int | None = None,
     budget: int = 400_000,
-    restarts: int = 20,
-    yield_after: int = 3,
+    passes: int = 60,
 ) -> dict[int, list[Node]] | None:
     """Each walker's nodes from time ``k`` until it finally reaches its goal, or None on failure.
 
@@ -116,43 +116,57 @@ def plan(
     in by the ones before it), or, while the plan's last arrival is after ``target`` (the lower
     bound), the agent arriving last, is promoted: it goes before all but the agents promoted
     before it (before those too if it was promoted already), and planning starts again. After
-    ``yield_after`` restarts the walkers with a preferred path yield: the others go first, and
-    promotion starts afresh. At most ``restarts`` restarts; the plan with the earliest last
-    arrival is returned. ``limit`` is the latest time any agent may arrive; ``budget`` caps the
-    A* expansions of the whole call, so a hard instance costs little before the driver falls back
+    three restarts the walkers with a preferred path yield: the others go first, and promotion
+    starts afresh; when that cycles, orders shuffled (seeded: the same call plans the same) start
+    further rounds. At most ``passes`` passes; the plan with the earliest last arrival is
+    returned. ``limit`` is the latest time any agent may arrive; ``budget`` caps the A*
+    expansions of the whole call, so a hard instance costs little before the driver falls back
     to plain attempts.
     """
-    rest = sorted(walkers, key=lambda w: (w.preferred is None, -w.dgoal.get(w.begin, 0), w.id))
-    promoted: list[Walker] = []  # in front of the rest, the first promoted first
-    order = rest
+    rounds = _orders(walkers, random.Random(k * 7919 + len(walkers)))
     best: dict[int, list[Node]] | None = None
     best_end = limit + 1
     left = budget
-    for attempt in range(restarts + 1):
-        out, stuck, used = _one_pass(order, k, limit, left, stay, following)
-        left -= used
-        if out is not None:
-            end = k + max((len(p) - 1 for p in out.values()), default=0)
-            if end < best_end:
-                best, best_end = out, end
-            if target is None or end <= target:
-                break
-            stuck = max(order, key=lambda w: len(out[w.id]))
-        assert stuck is not None
-        if left <= 0:
-            break
-        if attempt + 1 == yield_after and any(w.preferred is not None for w in walkers):
-            rest = sorted(walkers, key=lambda w: (w.preferred is not None, -w.dgoal.get(w.begin, 0), w.id))
-            promoted = []
-        elif order[0] is stuck:
-            break
-        elif stuck in promoted:  # boxed in by one promoted after it: before them all
-            promoted.remove(stuck)
-            promoted.insert(0, stuck)
-        else:
-            promoted.append(stuck)
-        order = [*promoted, *(w for w in rest if w not in promoted)]
+    for rest, restarts in rounds:
+        promoted: list[Walker] = []  # in front of the rest, the first promoted first
+        order = rest
+        for _ in range(restarts + 1):
+            out, stuck, used = _one_pass(order, k, limit, left, stay, following)
+            left -= used
+            passes -= 1
+            if out is not None:
+                end = k + max((len(p) - 1 for p in out.values()), default=0)
+                if end < best_end:
+                    best, best_end = out, end
+                if target is None or end <= target:
+                    return best
+                stuck = max(order, key=lambda w: len(out[w.id]))
+            assert stuck is not None
+            if left <= 0 or passes <= 0:
+                return best
+            if order[0] is stuck:
+                break  # promotion cycles: the next round
+            if stuck in promoted:  # boxed in by one promoted after it: before them all
+                promoted.remove(stuck)
+                promoted.insert(0, stuck)
+            else:
+                promoted.append(stuck)
+            order = [*promoted, *(w for w in rest if w not in promoted)]
     return best
+
+
+def _orders(walkers: Sequence[Walker], rng: random.Random) -> Iterator[tuple[list[Walker], int]]:
+    """The rounds of :func:`plan`: a first order and how many restarts it gets."""
+    old_first = sorted(walkers, key=lambda w: (w.preferred is None, -w.dgoal.get(w.begin, 0), w.id))
+    if not any(w.preferred is not None for w in walkers):
+        yield old_first, 20
+    else:
+        yield old_first, 3
+        yield sorted(walkers, key=lambda w: (w.preferred is not None, -w.dgoal.get(w.begin, 0), w.id)), 20
+    while True:
+        shuffled = list(walkers)
+        rng.shuffle(shuffled)
+        yield shuffled, 20
 
 
 def _one_pass(
