@@ -46,6 +46,10 @@ knil(s,N,M) :- link(s,M,N).
 link(s,p(s,A,I),p(s,A,I)) :- pathnode(s,A,I,_).
 link(s,p(s,A,I),p(s,A,I+1)) :- pathnode(s,A,I,_), pathnode(s,A,I+1,_).
 
+% The driver grounds one copy of this program per attempt a, in which the attempt's own
+% predicates (those defined below, and delay/narrowed/keep/span of its facts) are renamed p_a
+% (asp/fast.py, _step_copy): under shared names, grounding an attempt would scan the atoms of
+% every earlier attempt of the run. The copy shows its at_a/5 atoms as at/5.
 #program step(s,a,h).
 #external query(s,a).
 
