@@ -108,7 +108,7 @@ def plan(
     following: bool,
     target: int | None = None,
     budget: int = 400_000,
-    passes: int = 60,
+    passes: int = 300,
 ) -> dict[int, list[Node]] | None:
     """Each walker's nodes from time ``k`` until it finally reaches its goal, or None on failure.
 
