@@ -277,7 +277,7 @@ def test_a_refused_join_keeps_the_stages_before_it(tmp_path: Path) -> None:
 
 def test_bench_runs_each_encoding_in_a_child_and_keeps_a_refusal() -> None:
     from dmapf.asp.session import MethodSpec
-    from dmapf.experiments.bench import compare, line
+    from dmapf.experiments.bench import compare, line, summary
     from dmapf.model import Agent, Event, Grid, Instance
 
     grid = Grid(3, 2, frozenset())
@@ -289,6 +289,14 @@ def test_bench_runs_each_encoding_in_a_child_and_keeps_a_refusal() -> None:
         (1, 3, 3),
     ]
     assert all(r.ratio() is not None for r in rows)
+    lines = summary(rows).splitlines()
+    assert [x.split(":")[0] for x in lines] == [
+        "median ratio paper/fast (total_s)",
+        "MAPF stages",
+        "D-MAPF stages",
+        "D-MAPF stages, Replan",
+    ]
+    assert all("over 1 stages" in x for x in lines[1:]) and "over 2 stages" in lines[0]
     refused = Instance(grid, agents, (Event(3, join=(Agent(2, (2, 0), (0, 1), join=3),)),))
     rows = compare("refused", refused, MethodSpec(), timeout=30.0, encodings=("fast",))
     assert [r.fast and r.fast.status for r in rows] == ["ok", "refused"]

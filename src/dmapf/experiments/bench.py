@@ -73,11 +73,27 @@ def line(row: Row) -> str:
 
 
 def summary(rows: Iterable[Row]) -> str:
+    """The median, least and largest ratio over the stages both encodings solved; with D-MAPF
+    stages among them, the same for the MAPF stages, the D-MAPF stages, and each method's."""
+    rows = list(rows)
     ratios = [r for row in rows if (r := row.ratio()) is not None]
     if not ratios:
         return "no stage solved by both encodings"
+    lines = [f"median ratio paper/fast (total_s): {_spread(ratios)}"]
+    if any(row.stage > 0 for row in rows):
+        groups: dict[str, list[float]] = {"MAPF stages": [], "D-MAPF stages": []}
+        for row in rows:
+            if (r := row.ratio()) is not None:
+                groups["MAPF stages" if row.stage == 0 else "D-MAPF stages"].append(r)
+                if row.stage > 0:
+                    groups.setdefault(f"D-MAPF stages, {row.method}", []).append(r)
+        lines += [f"{name}: {_spread(rs)}" for name, rs in groups.items() if rs]
+    return "\n".join(lines)
+
+
+def _spread(ratios: list[float]) -> str:
     return (
-        f"median ratio paper/fast (total_s): {statistics.median(ratios):.1f}x over {len(ratios)} stages "
+        f"{statistics.median(ratios):.1f}x over {len(ratios)} stages "
         f"(min {min(ratios):.1f}x, max {max(ratios):.1f}x)"
     )
 
