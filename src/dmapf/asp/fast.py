@@ -21,7 +21,6 @@ import time
 from collections import deque
 from collections.abc import Iterable, Sequence
 from dataclasses import dataclass, field
-from functools import cache
 from importlib.resources import files
 
 import clingo
@@ -468,7 +467,7 @@ class FastSession:
         return [*tries, last]
 
     def _hint(self, k: int, agents: list[StageAgent], lb: int, limit: int) -> _Hint | None:
-        """A prioritized plan's horizon (at most ``limit``) and per-agent delays, or None.
+        """A prioritized plan's horizon (at most ``limit``), per-agent delays and spans, or None.
 
         Only for the makespan objective: the other costs need every plan of a horizon."""
         if self.settings.objective is not Objective.MAKESPAN:
@@ -648,8 +647,8 @@ class FastSession:
 # The step program of encodings/fast.lp, and the predicates of one attempt: those it defines and
 # those of the attempt's facts. Each attempt n grounds a copy of the program in which they are
 # renamed p_n: grounding an attempt builds the grounder's indices of its body predicates, and
-# under shared names these span every earlier attempt's atoms (a stage after a few full windows
-# grounded its small first window in 1.1 s instead of 0.05 s).
+# under shared names these span every earlier attempt's atoms (after a few full windows, a later
+# stage's small first window grounded in 1.42 s instead of 0.15 s: docs/design.md).
 _STEP_PROGRAM = (
     files("dmapf.asp.encodings")
     .joinpath("fast.lp")
@@ -663,7 +662,6 @@ _ATTEMPT_PREDICATES = (
 _ATTEMPT_NAME = re.compile(r"\b(" + "|".join(_ATTEMPT_PREDICATES) + r")\(")
 
 
-@cache
 def _step_copy(n: int) -> str:
     """The step program with attempt ``n``'s own predicate names; its plan is shown as at/5."""
     body = _ATTEMPT_NAME.sub(lambda m: f"{m.group(1)}_{n}(", _STEP_PROGRAM)

@@ -1,14 +1,14 @@
 """A prioritized plan that sizes the fast encoding's ground window (never the answer itself).
 
-The fast driver grounds, for each agent, only the cells an agent with at most ``d`` delay can use.
-A small ``d`` keeps grounding cheap but may cut every plan away, and a failed attempt costs a
-grounding and a proof. Planning the agents one after the other (longest first, each by
-space-time A* around the ones before: Silver's cooperative A*) is quick and, on the instances of
-the paper, usually reaches the makespan's lower bound. Its plan tells each agent's delay ``d_A``;
-a window with those per-agent bounds contains that plan, so clingo surely finds a plan in it: the
-first attempt at that horizon succeeds. The plan clingo returns is clingo's; this module only
-chooses which cells are grounded, and horizons below the prioritized plan's are still decided by
-the full window (:mod:`dmapf.asp.fast`).
+The fast driver grounds, for each agent, only some of the (node, time) cells it could use. Few
+cells keep grounding cheap but may cut every plan away, and a failed attempt costs a grounding
+and a proof. Planning the agents one after the other (longest first, each by space-time A*
+around the ones before: Silver's cooperative A*) is quick and, on the instances of the paper,
+usually reaches the makespan's lower bound. The driver's first window at that plan's horizon is
+the cells of each agent's path within a step of this plan's visits; it contains this plan, so
+clingo surely finds a plan in it. The plan clingo returns is clingo's; this module only chooses
+which cells are grounded, and horizons below the prioritized plan's are still decided by the
+full window (:mod:`dmapf.asp.fast`).
 
 After a change, old agents first try their plan from before the change (it is conflict-free
 among them), then the new agents are planned around them.
@@ -157,12 +157,16 @@ def plan(
 
 def _orders(walkers: Sequence[Walker], rng: random.Random) -> Iterator[tuple[list[Walker], int]]:
     """The rounds of :func:`plan`: a first order and how many restarts it gets."""
-    old_first = sorted(walkers, key=lambda w: (w.preferred is None, -w.dgoal.get(w.begin, 0), w.id))
+
+    def longest_first(w: Walker) -> tuple[int, int]:
+        return -w.dgoal.get(w.begin, 0), w.id
+
+    old_first = sorted(walkers, key=lambda w: (w.preferred is None, *longest_first(w)))
     if not any(w.preferred is not None for w in walkers):
         yield old_first, 20
     else:
         yield old_first, 3
-        yield sorted(walkers, key=lambda w: (w.preferred is not None, -w.dgoal.get(w.begin, 0), w.id)), 20
+        yield sorted(walkers, key=lambda w: (w.preferred is not None, *longest_first(w))), 20
     while True:
         shuffled = list(walkers)
         rng.shuffle(shuffled)
@@ -212,8 +216,7 @@ def _astar(w: Walker, res: _Reservations, k: int, limit: int, budget: int) -> tu
     goal_v = w.vertex.get(w.goal)
     if w.begin not in w.dgoal or not res.can_move(None, w.vertex.get(w.begin), k):
         return None, 0  # cannot reach its goal, or the ones before it need its start (following)
-    successors = w.successors
-    free, moves = res.free, res.moves
+    successors, can_move = w.successors, res.can_move
     start = (w.begin, k)
     parent: dict[tuple[Node, int], tuple[Node, int] | None] = {start: None}
     tie = 0
@@ -240,8 +243,7 @@ def _astar(w: Walker, res: _Reservations, k: int, limit: int, budget: int) -> tu
             f = t1 + dg
             if f > limit or (m, t1) in parent:
                 continue
-            # res.can_move(u, v, t1), inlined: the inner loop of the whole planner
-            if v is not None and (not free(v, t1) or (u is not None and u != v and (v, u, t1) in moves)):
+            if not can_move(u, v, t1):
                 continue
             parent[(m, t1)] = (n, t)
             tie += 1

@@ -47,6 +47,11 @@ RENAMED = {"method": "stage_method", "label": "stage_label"}
 instance's label."""
 
 
+def _stage_record(stage: Any) -> dict[str, Any]:
+    """A stage's record (a :class:`dmapf.online.StageRecord`) with its fields renamed as above."""
+    return {RENAMED.get(k, k): v for k, v in stage.as_dict().items()}
+
+
 def stage_records(task: dict[str, Any], progress: Path | None = None) -> list[dict[str, Any]]:
     """Run ``task`` here and now: its stages as records (one record with ``stage: null`` if none).
 
@@ -65,7 +70,7 @@ def stage_records(task: dict[str, Any], progress: Path | None = None) -> list[di
 
     def report_progress() -> None:
         if progress is not None:
-            done = [{RENAMED.get(k, k): v for k, v in s.as_dict().items()} for s in online.stages]
+            done = [_stage_record(s) for s in online.stages]
             tmp = progress.with_suffix(".tmp")
             tmp.write_text(json.dumps(done), encoding="utf-8")
             tmp.replace(progress)
@@ -95,7 +100,7 @@ def stage_records(task: dict[str, Any], progress: Path | None = None) -> list[di
         "violations": violations,
         "costs": costs,
     }
-    stages = [{RENAMED.get(k, k): v for k, v in s.as_dict().items()} for s in result.stages]
+    stages = [_stage_record(s) for s in result.stages]
     return [{**s, **run_fields} for s in stages] or [{"stage": None, **run_fields}]
 
 

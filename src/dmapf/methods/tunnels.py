@@ -32,9 +32,7 @@ def tunnel_vertices(
     """
     if width < 0:
         raise ValueError("the tunnel width must be non-negative")
-    walls = grid.obstacles if blocked is None else blocked
-    graph = TunnelMetric(metric) is TunnelMetric.GRAPH
-    if not graph:  # the diamonds of radius ``width`` around the path's vertices
+    if TunnelMetric(metric) is TunnelMetric.MANHATTAN:  # diamonds of radius ``width`` around the path
         cells = set(path)
         if width == 0:
             return frozenset(cells)
@@ -45,6 +43,7 @@ def tunnel_vertices(
             for dx, dy in _diamond(width)
             if 0 <= x + dx < w and 0 <= y + dy < h
         )
+    walls = grid.obstacles if blocked is None else blocked
     dist: dict[Vertex, int] = {}
     queue: deque[Vertex] = deque()
     for v in path:
@@ -57,7 +56,7 @@ def tunnel_vertices(
         if d == width:
             continue
         for n in grid.neighbours(u):
-            if n in dist or (graph and n in walls):
+            if n in dist or n in walls:
                 continue
             dist[n] = d + 1
             queue.append(n)
