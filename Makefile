@@ -5,7 +5,7 @@ VENV := .venv
 BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed
 
-.PHONY: install demo test lint typecheck layers bench reproduce reproduce-paper clean
+.PHONY: install demo test lint typecheck layers bench reproduce reproduce-paper reproduce-changes clean
 
 $(STAMP): pyproject.toml
 	@command -v $(PYTHON) >/dev/null 2>&1 || { echo "make: $(PYTHON) not found (set PYTHON=...)"; exit 2; }
@@ -56,6 +56,13 @@ reproduce: install
 reproduce-paper: install
 	$(REPRODUCE) run $(REPRO)/exp1-paper exp1 --encoding paper --limit 1 $(REPRO_OPTIONS)
 	$(REPRODUCE) run $(REPRO)/exp2-paper exp2 --encoding paper --limit 1 $(REPRO_OPTIONS)
+	$(REPRODUCE) page $(REPRO)
+
+# Issue 13's measurement: the same experiments again with --changes min (methods Replan+min, ...),
+# into the same folders, so that the page sets them beside the paper's methods of the same run.
+reproduce-changes: install
+	$(REPRODUCE) run $(REPRO)/exp1-fast exp1 --encoding fast --changes min $(REPRO_OPTIONS)
+	$(REPRODUCE) run $(REPRO)/exp2-fast exp2 --encoding fast --changes min $(REPRO_OPTIONS)
 	$(REPRODUCE) page $(REPRO)
 
 clean:

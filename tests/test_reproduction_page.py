@@ -152,7 +152,7 @@ def test_run_records_command_commit_machine(reproduce: ModuleType, tmp_path: Pat
     out = tmp_path / "exp1"
     code = reproduce.run(out, "exp1", ["--methods", "NoSuchMethod", "--source", "generated", "--size", "6"])
     assert code == 2
-    info = json.loads((out / "run.json").read_text(encoding="utf-8"))
+    [info] = json.loads((out / "run.json").read_text(encoding="utf-8"))
     assert info["exit_code"] == 2
     assert (
         info["command"]
@@ -160,3 +160,42 @@ def test_run_records_command_commit_machine(reproduce: ModuleType, tmp_path: Pat
     )
     assert info["machine"]["cores"] >= 1 and info["machine"]["clingo"]
     assert info["commit"]
+
+
+def test_a_second_command_adds_its_record_and_a_rerun_replaces_its_own(
+    reproduce: ModuleType, tmp_path: Path
+) -> None:
+    out = tmp_path / "exp1"
+    options = ["--methods", "NoSuchMethod", "--source", "generated", "--size", "6"]
+    reproduce.run(out, "exp1", options)
+    reproduce.run(out, "exp1", [*options, "--changes", "min"])
+    reproduce.run(out, "exp1", options)  # resumed: replaces the first record
+    infos = json.loads((out / "run.json").read_text(encoding="utf-8"))
+    assert [reproduce.is_min_command(i) for i in infos] == [True, False]
+    assert len({i["command"] for i in infos}) == 2
+
+
+def test_page_gives_stage_times_and_the_fewest_changes_check(
+    reproduce: ModuleType, published: dict[str, Any], tmp_path: Path
+) -> None:
+    fast = tmp_path / "exp1-fast"
+    write_run(
+        fast,
+        exp1_run("fast", 1, "Replan"),
+        OK,
+        [stage_rec(0, 36, 0.5), stage_rec(1, 39, 6.5, plan_changes=4, path_changes=2)],
+    )
+    write_run(
+        fast,
+        exp1_run("fast", 1, "Replan+min"),
+        OK,
+        [stage_rec(0, 36, 0.5), stage_rec(1, 39, 1.0, plan_changes=1, path_changes=0, changes_optimal=True)],
+    )
+    text = reproduce.page(tmp_path, published)
+    # one D-MAPF stage each: Replan's 6.5 s is over the 5 s target, Replan+min's 1.0 s is not
+    assert "| exp1 | Replan | 1 | 6.50 | 6.50 (g1-instance1) | 1 |" in text
+    assert "| exp1 | Replan+min | 1 | 1.00 | 1.00 (g1-instance1) | 0 |" in text
+    fewest = text.split("## Fewest changes, exp1")[1]
+    assert "7.0 s without `--changes min`, 1.5 s with it (0.21x)" in fewest
+    assert "| Replan+min | 1 | 1.00 | 0.00 | 1 |" in fewest
+    assert "changes more paths or plans than a method: none." in fewest

@@ -30,7 +30,7 @@ from statistics import mean, median
 from typing import Any, TypeVar
 
 from dmapf.experiments.records import RESULTS, Run, StageResult, read_results, runs_of
-from dmapf.experiments.report import run_sums, stage_cell
+from dmapf.experiments.report import changes_summary, run_sums, stage_cell
 from dmapf.status import Status
 
 HERE = Path(__file__).resolve().parent
@@ -150,8 +150,24 @@ def run(out: Path, experiment: str, options: Sequence[str]) -> int:
         "machine": machine(),
     }
     out.mkdir(parents=True, exist_ok=True)
-    (out / RUN_INFO).write_text(json.dumps(info, indent=1) + "\n", encoding="utf-8")
+    # one entry per command: a rerun (resumed) replaces its own, another command adds one
+    infos = [i for i in read_infos(out / RUN_INFO) if i.get("command") != info["command"]]
+    (out / RUN_INFO).write_text(json.dumps([*infos, info], indent=1) + "\n", encoding="utf-8")
     return code
+
+
+def read_infos(path: Path) -> list[dict[str, Any]]:
+    """The run records of ``run.json``: a list (one per command), or the one record that pages
+    written before ``make reproduce-changes`` kept there."""
+    if not path.is_file():
+        return []
+    data = json.loads(path.read_text(encoding="utf-8"))
+    return data if isinstance(data, list) else [data]
+
+
+def is_min_command(info: dict[str, Any]) -> bool:
+    """Whether the recorded command ran with ``--changes min`` (its runs are the ``+min`` ones)."""
+    return "--changes min" in str(info.get("command", ""))
 
 
 # -- numbers --------------------------------------------------------------------------------------
@@ -187,8 +203,7 @@ class Results:
         self.folder = folder
         self.records = read_results(folder / RESULTS)
         self.runs: Runs = runs_of(self.records)
-        info = folder / RUN_INFO
-        self.info: dict[str, Any] = json.loads(info.read_text(encoding="utf-8")) if info.is_file() else {}
+        self.infos = read_infos(folder / RUN_INFO)
 
     def runs_where(self, method: str, **fields: str | int | None) -> list[Run]:
         """The runs of ``method`` whose :class:`RunInfo` has every one of ``fields`` (by name)."""
@@ -434,6 +449,32 @@ def table2(published: dict[str, Any], exp2: dict[str, Results]) -> list[str]:
     return out
 
 
+STAGE_TARGET_S = 5.0  # issue 12: every D-MAPF stage of both experiments, every method, under 5 s
+
+
+def stage_times(exp: str, res: Results) -> list[str]:
+    """The D-MAPF stages' seconds per method: how many ran, the median, the slowest (with its
+    instance) and how many took longer than :data:`STAGE_TARGET_S`."""
+    rows = []
+    for m in sorted({m for _, m in res.runs}, key=lambda m: (m.endswith("+min"), m)):
+        stages = [
+            (s.total_s, run.run.file)
+            for (_, name), run in res.runs.items()
+            if name == m
+            for s in run.stages
+            if s.stage != 0 and s.status is Status.OK
+        ]
+        if not stages:
+            continue
+        worst, where = max(stages)
+        over = sum(1 for t, _ in stages if t > STAGE_TARGET_S)
+        rows.append(
+            f"| {exp} | {m} | {len(stages)} | {median(t for t, _ in stages):.2f} | "
+            f"{worst:.2f} ({Path(where).stem}) | {over} |"
+        )
+    return rows
+
+
 # -- the page -------------------------------------------------------------------------------------
 
 
@@ -443,20 +484,28 @@ def runs_table(found: dict[tuple[str, str], Results]) -> list[str]:
         "|---|---|---|---|---|---|---|---|",
     ]
     for (exp, enc), res in found.items():
-        statuses = Counter(run.end.status for run in res.runs.values())
-        invalid = sum(1 for run in res.runs.values() if run.end.valid is False)
-        info = res.info
-        wall = f"{info['wall_s'] / 60:.1f} min" if "wall_s" in info else "-"
-        out.append(
-            f"| `{FOLDERS[(exp, enc)]}` | `{info.get('command', '-')}` | `{info.get('commit', '-')}` "
-            f"| {info.get('started', '-')} | {wall} | {len(res.runs)} "
-            f"| {', '.join(f'{n} {s}' for s, n in sorted(statuses.items()))} | {invalid} |"
-        )
+        for info in res.infos or [{}]:
+            # a --changes min command made the +min runs of the folder, the others the rest
+            runs = [
+                run
+                for (_, m), run in res.runs.items()
+                if not res.infos or m.endswith("+min") == is_min_command(info)
+            ]
+            statuses = Counter(run.end.status for run in runs)
+            invalid = sum(1 for run in runs if run.end.valid is False)
+            wall = f"{info['wall_s'] / 60:.1f} min" if "wall_s" in info else "-"
+            out.append(
+                f"| `{FOLDERS[(exp, enc)]}` | `{info.get('command', '-')}` | `{info.get('commit', '-')}` "
+                f"| {info.get('started', '-')} | {wall} | {len(runs)} "
+                f"| {', '.join(f'{n} {s}' for s, n in sorted(statuses.items()))} | {invalid} |"
+            )
     return out
 
 
 def machine_table(found: dict[tuple[str, str], Results]) -> list[str]:
-    seen = {json.dumps(r.info["machine"], sort_keys=True) for r in found.values() if "machine" in r.info}
+    seen = {
+        json.dumps(i["machine"], sort_keys=True) for r in found.values() for i in r.infos if "machine" in i
+    }
     machines = [json.loads(s) for s in sorted(seen)] or [machine()]
     out = [
         "| processor | cores | memory | system | Python | clingo | dmapf |",
@@ -599,6 +648,30 @@ def page(folder: Path, published: dict[str, Any]) -> str:
             "",
             *table2(published, exp2),
         ]
+    times = [row for (exp, enc), res in found.items() if enc == "fast" for row in stage_times(exp, res)]
+    if times:
+        out += [
+            "## D-MAPF stage times, fast encoding",
+            "",
+            f"Seconds of each D-MAPF stage (`total_s`), per experiment and method; the last column counts "
+            f"the stages above {STAGE_TARGET_S:g} s (issue 12's target: none).",
+            "",
+            "| experiment | method | stages | median | slowest | over target |",
+            "|---|---|---|---|---|---|",
+            *times,
+            "",
+        ]
+    for (exp, enc), res in found.items():
+        if enc == "fast" and (fewest := changes_summary(res.runs, exp)):
+            out += [
+                f"## Fewest changes, {exp} (`--changes min`, `make reproduce-changes`)",
+                "",
+                "The same runs with `--changes min` (methods `+min`) beside the paper's methods, as"
+                " `dmapf report` writes them.",
+                "",
+                *fewest,
+                "",
+            ]
     refused = refusals(found)
     if refused:
         out += ["## Refused joins", "", *refused, ""]

@@ -256,17 +256,17 @@ def _total(run: Run, count: str) -> int:
     return sum(getattr(s, count) or 0 for s in run.stages if s.stage != 0)
 
 
-def changes_summary(runs: dict[tuple[str, str], Run]) -> list[str]:
+def changes_summary(runs: dict[tuple[str, str], Run], experiment: str) -> list[str]:
     """The issue's targets for ``--changes min`` (docs/benchmarks.md, "Fewest changes"): the
     total time with and without it, the mean changed plans and paths per D-MAPF stage of each
     method, and the instances where Replan+min, at Replan's makespan, changes more paths or plans
-    than one of the paper's methods; empty without ``+min`` runs."""
+    than one of the paper's methods of ``experiment``; empty without ``+min`` runs."""
     suffix = changes_suffix(Changes.MIN, 0)
     if not any(m.endswith(suffix) for _, m in runs):
         return []
     totals = {True: 0.0, False: 0.0}
     rows = []
-    for m in method_order((m for _, m in runs), "exp2"):
+    for m in method_order((m for _, m in runs), experiment):
         mine = [run for (_, n), run in runs.items() if n == m]
         totals[suffix in m] += sum(s.total_s for run in mine for s in run.stages)
         stages = [s for run in mine if run.finished for s in run.stages if s.stage != 0]
@@ -281,12 +281,13 @@ def changes_summary(runs: dict[tuple[str, str], Run]) -> list[str]:
         if best is None or not best.finished:
             continue
         last = best.stages[-1]
-        for m in DEFAULT_METHODS["exp2"]:
+        for m in DEFAULT_METHODS[experiment]:
             other = runs.get((f, m))
             if other is None or not other.finished or other.stages[-1].makespan != last.makespan:
                 continue
             if any(_total(other, c) < _total(best, c) for c in ("path_changes", "plan_changes")):
-                worse.append(f"{runs_first(runs, f).map} {runs_first(runs, f).label} ({m})")
+                info = runs_first(runs, f)
+                worse.append(f"{info.map or info.group} {info.label} ({m})")
     ratio = totals[True] / totals[False] if totals[False] else float("nan")
     return [
         f"Total time (all stages, all runs): {totals[False]:.1f} s without `--changes min`, "
@@ -357,8 +358,8 @@ def render(records: list[Record]) -> str:
             out += [*exp2_quality(runs), ""]
             if change_points(mine):
                 out += ["![changes against makespan, per method, with the front](changes.png)", ""]
-            if summary := changes_summary(runs):
-                out += ["### Fewest changes (`--changes min`)", "", *summary, ""]
+        if summary := changes_summary(runs, exp):
+            out += ["### Fewest changes (`--changes min`)", "", *summary, ""]
     return "\n".join(out) + "\n"
 
 
