@@ -125,6 +125,9 @@ class Instance:
     events: tuple[Event, ...] = ()
     settings: Settings = Settings()
     map_path: str | None = None
+    # the cells where agents enter the environment (docks, doors): no rule, a preference of the
+    # planner, which keeps them free of other agents when an optimal plan allows (semantics.md, 8)
+    entries: frozenset[Vertex] = frozenset()
 
     @cached_property
     def timeline(self) -> Timeline:
@@ -313,6 +316,10 @@ def check_instance(inst: Instance) -> None:
 
     for v in sorted(grid.obstacles):
         check_vertex(v, "grid.obstacles")
+    for v in sorted(inst.entries):
+        check_vertex(v, "entries")
+        if v in grid.obstacles:
+            raise BadInput(f"entry {fmt_vertex(v)} is blocked by an obstacle", place="entries")
     if not inst.agents and not inst.events:
         raise BadInput("the instance has no agents", place="agents")
     seen: dict[AgentId, str] = {}

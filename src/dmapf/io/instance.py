@@ -39,7 +39,7 @@ from dmapf.model import (
 
 T = TypeVar("T")
 
-TOP_KEYS = ("map", "grid", "agents", "events", "settings")
+TOP_KEYS = ("map", "grid", "agents", "events", "settings", "entries")
 AGENT_KEYS = ("id", "start", "goal")
 EVENT_KEYS = ("time", "join", "leave", "add_obstacles", "remove_obstacles")
 SETTINGS_KEYS = ("at_goal", "at_start", "following_conflicts", "objective", "bound")
@@ -66,7 +66,8 @@ def _instance(doc: Document, base_dir: Path) -> Instance:
     agents = tuple(_agent(doc, a, p, 0) for a, p in doc.items(top["agents"], "agents"))
     events = tuple(_event(doc, e, p) for e, p in doc.items(_given(top, "events", []), "events"))
     settings = _settings(doc, _given(top, "settings", {}), "settings")
-    inst = Instance(grid, agents, events, settings, map_path)
+    entries = frozenset(doc.vertices(_given(top, "entries", []), "entries"))
+    inst = Instance(grid, agents, events, settings, map_path, entries)
     try:
         check_instance(inst)
     except BadInput as e:
@@ -201,6 +202,8 @@ def instance_to_dict(inst: Instance) -> dict[str, Any]:
     out["agents"] = [_agent_dict(a) for a in inst.agents]
     if inst.events:
         out["events"] = [event_to_dict(e) for e in inst.events]
+    if inst.entries:
+        out["entries"] = [_xy(v) for v in sorted(inst.entries, key=lambda v: (v[1], v[0]))]
     s = inst.settings
     out["settings"] = {
         "at_goal": s.at_goal.value,
@@ -239,6 +242,8 @@ def dumps_instance(inst: Instance, fmt: str = "yaml") -> str:
         data["grid"] = {**data["grid"], "obstacles": flow(data["grid"]["obstacles"])}
     if "events" in data:
         data["events"] = [{k: flow(v) for k, v in e.items()} for e in data["events"]]
+    if "entries" in data:
+        data["entries"] = flow(data["entries"])
     return dumps_yaml(data)
 
 

@@ -338,21 +338,24 @@ def convert_group(group: Path, root: Path, notes: list[str] | None = None) -> li
     for k in sorted(set(EXP1_BASE) - present):
         if notes is not None:
             notes.append(f"{rel(group)} has no Instance{k}: group {g} has no instance {k} (README anomaly)")
+    inputs = {d: read_input(d / "input.txt") for d in _instance_dirs(group)}
+    # the group's entry cells: where the agents of its instances join (one environment, one set
+    # of doors); the planner keeps them free when an optimal plan allows (docs/semantics.md, 8)
+    entries = frozenset(a.start for events in inputs.values() for e in events for a in e.join)
     out: list[Converted] = []
     for label, (f, agents) in bases.items():
         origin = [rel(grid_file), rel(f)]
-        inst = _checked(Instance(grid, agents), origin)
+        inst = _checked(Instance(grid, agents, entries=entries), origin)
         out.append(Converted(inst, exp1_base_entry(inst, g, label, origin=origin)))
-    for d in _instance_dirs(group):
+    for d, events in inputs.items():
         k = _instance_number(d)
         which = EXP1_BASE.get(k)
         if which is None:
             raise BadInput("the paper has Instance1..5 per group only", source=str(d))
         own = d / "agents.lp"
         base_file, agents = (own, read_agents(own)) if own.is_file() else bases[which]
-        input_file = d / "input.txt"
-        origin = [rel(grid_file), rel(base_file), rel(input_file)]
-        inst = _checked(Instance(grid, agents, read_input(input_file)), origin)
+        origin = [rel(grid_file), rel(base_file), rel(d / "input.txt")]
+        inst = _checked(Instance(grid, agents, events, entries=entries), origin)
         out.append(Converted(inst, exp1_instance_entry(inst, g, k, which, origin=origin)))
     return out
 
