@@ -14,7 +14,7 @@ from dataclasses import dataclass, field
 
 from dmapf.methods.spec import TunnelMetric
 from dmapf.methods.tunnels import tunnel_vertices
-from dmapf.model import AgentId, Grid, Plan
+from dmapf.model import AgentId, Grid, Plan, Traversal, Vertex
 
 
 @dataclass(frozen=True)
@@ -48,10 +48,7 @@ def quality(
     positions = 0
     for a in olds:
         r0, r1 = before[a], after[a]
-        differ = sum(
-            before.position(a, t, stay) != after.position(a, t, stay)
-            for t in range(min(r0.start_time, r1.start_time), horizon + 1)
-        )
+        differ = _differing_positions(r0, r1, horizon, stay)
         positions += differ
         if differ:
             changed_plans.append(a)
@@ -60,10 +57,14 @@ def quality(
         new_set = set(r1.path)
         if new_set - old_set:
             changed_paths.append(a)
-        for w in widths:
-            outside = new_set - tunnel_vertices(grid, old_path, w, metric)
-            if outside:
-                diverted[w][a] = len(outside)
+        # Each tunnel holds the in-grid vertices of the old path: only an agent that visited some
+        # other vertex can have left one, so only such an agent's tunnels are built (most old
+        # agents keep their path: building three tunnels for each was most of a stage's stats).
+        if any(v not in old_set or not grid.in_bounds(v) for v in new_set):
+            for w in widths:
+                outside = new_set - tunnel_vertices(grid, old_path, w, metric)
+                if outside:
+                    diverted[w][a] = len(outside)
     return Quality(
         len(changed_plans),
         len(changed_paths),
@@ -72,3 +73,25 @@ def quality(
         diverted,
         positions,
     )
+
+
+def _differing_positions(r0: Traversal, r1: Traversal, horizon: int, stay: bool) -> int:
+    """At how many times from the earlier start to ``horizon`` the two traversals of one agent
+    put it at different vertices (or present in one and absent in the other): what
+    :meth:`Plan.position` gives, compared time by time, without a lookup per time."""
+    if r0.start_time == r1.start_time and r0.path == r1.path:
+        return 0
+    lo = min(r0.start_time, r1.start_time)
+    return sum(
+        p != q
+        for p, q in zip(_positions(r0, lo, horizon, stay), _positions(r1, lo, horizon, stay), strict=True)
+    )
+
+
+def _positions(r: Traversal, lo: int, hi: int, stay: bool) -> list[Vertex | None]:
+    """``r``'s vertex at each time ``lo..hi`` (``lo`` at most its start, ``hi`` at least its end),
+    as :meth:`Plan.position` gives it."""
+    if not r.path:
+        return [None] * (hi - lo + 1)
+    after = r.path[-1] if stay else None
+    return [None] * (r.start_time - lo) + list(r.path) + [after] * (hi - r.end_time)
