@@ -86,8 +86,9 @@ async def drive(
     if r.status_code != 201:
         out["errors"].append(f"POST /runs: {r.status_code} {r.text[:200]}")
         return
-    run_id, plan = r.json()["id"], r.json()["plan"]
-    out["runs"][run_id] = {"instance": inst, "latency": [], "events": []}
+    created = r.json()
+    run_id, plan = created["id"], created["plan"]
+    out["runs"][run_id] = {"instance": inst, "latency": [], "events": [], "stats": []}
     fixed = {tuple(a["start"]) for a in inst["agents"]} | {tuple(a["goal"]) for a in inst["agents"]}
     blocked = {tuple(v) for v in inst["grid"]["obstacles"]}
     free = sorted(
@@ -119,7 +120,8 @@ async def drive(
             # an obstacle that cuts every way is unsat (409): count it, keep the run going
             out["errors"].append(f"events[{n}] of {run_id}: {r.status_code} {r.text[:200]}")
         else:
-            plan = r.json()["plan"]
+            answer = r.json()
+            plan = answer["plan"]
             added = (
                 None
                 if "remove_obstacles" in event
@@ -128,7 +130,7 @@ async def drive(
             run = out["runs"][run_id]
             run["latency"].append(took)
             run["events"].append(event)
-            run.setdefault("stats", []).append(r.json()["stats"])
+            run["stats"].append(answer["stats"])
         n += 1
     got = await client.get(f"/runs/{run_id}")
     stored = got.json()["events"]
@@ -209,10 +211,11 @@ def main() -> None:
             if proc is not None:
                 proc.terminate()
                 proc.wait(timeout=30)
-        latency, solver, ratio = [], [], []
+        latency, solver, ratio, in_service = [], [], [], []
         for run in out["runs"].values():
             base = solver_times(run["instance"], run["events"], tmp) if run["events"] else []
             latency += run["latency"]
+            in_service += [s["total_s"] for s in run["stats"]]
             solver += base
             ratio += [lat / max(b, 1e-4) for lat, b in zip(run["latency"], base, strict=True)]
         summary = {
@@ -228,6 +231,8 @@ def main() -> None:
             "lost": out["lost"],
             "latency_s": quantiles(latency),
             "solver_stage_s": quantiles(solver),
+            # the same stages' total_s as the service's workers measured them, under the load
+            "service_stage_s": quantiles(in_service),
             "latency_over_solver": quantiles(ratio),
             "loadavg": os.getloadavg(),
             "cpus": os.cpu_count(),

@@ -17,6 +17,9 @@ def serve(config: ServiceConfig) -> None:
             host=config.host,
             port=config.port,
             log_level="warning",
+            # httptools' parser and uvloop (the service extra) when installed, else h11 and asyncio
+            http="auto",
+            loop="auto",
             timeout_graceful_shutdown=3,  # open event streams would hold a stop forever
         )
     )
