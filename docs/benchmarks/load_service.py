@@ -1,13 +1,14 @@
 """Load test of ``dmapf serve`` (issue 15): R runs, one event per second each, for S seconds.
 
-A bounded asyncio client on 127.0.0.1 (httpx): each run sends its events one after the other on
-a one-second beat (an answer that comes late delays that run's next event, never piles them up;
-every request has a timeout). The runs' beats are spread evenly over the second, as independent
+A bounded asyncio client on 127.0.0.1 in one process: each run has its own keep-alive HTTP/1.1
+connection (as a controller would) and sends its events one after the other on a one-second beat
+(an answer that comes late delays that run's next event, never piles them up; every request has
+a timeout). The runs' beats are spread evenly over the second, as independent
 controllers' would be; ``--lockstep`` sends every run's event at the same instant instead (a
 burst of R stages at once, which on a small machine measures the queue for its cores). The
 events toggle an obstacle: added at an odd event on a vertex no agent is at then (never a start
 or a goal), removed at the next, so every event can be honoured and every stage re-plans.
-Latency is event to new plan: the POST sent to its answer (which holds the new plan). The
+Latency is event to new plan: the POST sent to its answer read and decoded (it holds the plan). The
 baseline is the same stage solved by ``dmapf solve`` (the stage's ``total_s`` in ``--stats``) on
 the run's instance with the events it accepted, run after the load.
 
@@ -33,10 +34,61 @@ import tempfile
 import time
 from pathlib import Path
 from typing import Any
-
-import httpx
+from urllib.parse import urlsplit
 
 TIMEOUT_S = 30.0
+
+
+class Connection:
+    """One keep-alive HTTP/1.1 connection to the service, on asyncio's streams.
+
+    A general client (httpx) spends about 2 ms of CPU on each request and its answer, inside the
+    time measured and on the cores the service needs; this one writes the request in one go and
+    reads a ``Content-Length`` answer (what the service sends to every request made here), in a
+    tenth of that. On any failure the connection is closed and the next request opens a new one.
+    """
+
+    def __init__(self, url: str) -> None:
+        parts = urlsplit(url)
+        if parts.scheme != "http" or parts.hostname is None:
+            raise SystemExit(f"--url: {url!r} is not an http://HOST:PORT address")
+        self.host, self.port = parts.hostname, parts.port or 80
+        self._streams: tuple[asyncio.StreamReader, asyncio.StreamWriter] | None = None
+
+    async def request(self, method: str, path: str, body: object = None) -> tuple[int, Any]:
+        """The answer's status and decoded JSON body (None when empty), within ``TIMEOUT_S``."""
+        try:
+            return await asyncio.wait_for(self._exchange(method, path, body), TIMEOUT_S)
+        except BaseException:
+            self.close()  # a request cut short leaves the stream in an unknown state
+            raise
+
+    async def _exchange(self, method: str, path: str, body: object) -> tuple[int, Any]:
+        if self._streams is not None and self._streams[0].at_eof():
+            self.close()  # the server closed it (idle past its keep-alive time): open a new one
+        if self._streams is None:
+            self._streams = await asyncio.open_connection(self.host, self.port)
+        reader, writer = self._streams
+        data = b"" if body is None else json.dumps(body, separators=(",", ":")).encode()
+        head = (
+            f"{method} {path} HTTP/1.1\r\nHost: {self.host}:{self.port}\r\n"
+            f"Content-Type: application/json\r\nContent-Length: {len(data)}\r\n\r\n"
+        )
+        writer.write(head.encode() + data)
+        lines = (await reader.readuntil(b"\r\n\r\n")).decode("latin-1").split("\r\n")
+        status = int(lines[0].split(" ", 2)[1])
+        headers = dict(line.lower().split(": ", 1) for line in lines[1:] if line)
+        if "content-length" not in headers:
+            raise ValueError(f"{method} {path}: an answer without Content-Length: {headers}")
+        payload = await reader.readexactly(int(headers["content-length"]))
+        if headers.get("connection") == "close":
+            self.close()
+        return status, json.loads(payload) if payload else None
+
+    def close(self) -> None:
+        if self._streams is not None:
+            self._streams[1].close()
+            self._streams = None
 
 
 def instance(seed: int, n: int = 14, k: int = 10) -> dict[str, Any]:
@@ -75,18 +127,33 @@ def where(plan: dict[str, Any], t: int) -> set[tuple[int, int]]:
     return out
 
 
-async def drive(
-    client: httpx.AsyncClient, seed: int, duration: float, rate: float, phase: float, out: dict[str, Any]
-) -> None:
-    """One run: create it, then one event per beat (shifted by ``phase`` of a beat) until
-    ``duration`` has passed."""
+async def drive(url: str, seed: int, duration: float, rate: float, phase: float, out: dict[str, Any]) -> None:
+    """One run on its own connection: create it, then one event per beat (shifted by ``phase`` of
+    a beat) until ``duration`` has passed."""
     rng = random.Random(1000 + seed)
     inst = instance(seed)
-    r = await client.post("/runs", json={"instance": inst})
-    if r.status_code != 201:
-        out["errors"].append(f"POST /runs: {r.status_code} {r.text[:200]}")
+    conn = Connection(url)
+    try:
+        await _drive(conn, inst, rng, duration, rate, phase, out)
+    except (OSError, ValueError, TimeoutError, asyncio.IncompleteReadError) as e:
+        out["errors"].append(f"run {seed}: {type(e).__name__}: {e}")
+    finally:
+        conn.close()
+
+
+async def _drive(
+    conn: Connection,
+    inst: dict[str, Any],
+    rng: random.Random,
+    duration: float,
+    rate: float,
+    phase: float,
+    out: dict[str, Any],
+) -> None:
+    status, created = await conn.request("POST", "/runs", {"instance": inst})
+    if status != 201:
+        out["errors"].append(f"POST /runs: {status} {str(created)[:200]}")
         return
-    created = r.json()
     run_id, plan = created["id"], created["plan"]
     out["runs"][run_id] = {"instance": inst, "latency": [], "events": [], "stats": []}
     fixed = {tuple(a["start"]) for a in inst["agents"]} | {tuple(a["goal"]) for a in inst["agents"]}
@@ -109,18 +176,17 @@ async def drive(
             event = {"time": k, "remove_obstacles": [list(added)]}
         sent = time.monotonic()
         try:
-            r = await client.post(f"/runs/{run_id}/events", json=event)
-        except httpx.HTTPError as e:
+            status, answer = await conn.request("POST", f"/runs/{run_id}/events", event)
+        except (OSError, ValueError, TimeoutError, asyncio.IncompleteReadError) as e:
             out["errors"].append(f"events[{n}] of {run_id}: {type(e).__name__}: {e}")
             n += 1
             continue
-        took = time.monotonic() - sent
+        took = time.monotonic() - sent  # the answer read and decoded: the new plan is in hand
         out["requests"] += 1
-        if r.status_code != 200:
+        if status != 200:
             # an obstacle that cuts every way is unsat (409): count it, keep the run going
-            out["errors"].append(f"events[{n}] of {run_id}: {r.status_code} {r.text[:200]}")
+            out["errors"].append(f"events[{n}] of {run_id}: {status} {str(answer)[:200]}")
         else:
-            answer = r.json()
             plan = answer["plan"]
             added = (
                 None
@@ -132,8 +198,8 @@ async def drive(
             run["events"].append(event)
             run["stats"].append(answer["stats"])
         n += 1
-    got = await client.get(f"/runs/{run_id}")
-    stored = got.json()["events"]
+    _, got = await conn.request("GET", f"/runs/{run_id}")
+    stored = got["events"]
     if stored != out["runs"][run_id]["events"]:
         out["lost"] += len(out["runs"][run_id]["events"]) - len(stored)
 
@@ -168,9 +234,9 @@ def start_server(data: Path) -> tuple[subprocess.Popen[bytes], str]:
     deadline = time.monotonic() + 60
     while time.monotonic() < deadline:
         try:
-            if httpx.get(f"{url}/runs", timeout=2).status_code == 200:
+            if asyncio.run(Connection(url).request("GET", "/runs"))[0] == 200:
                 return proc, url
-        except httpx.TransportError:
+        except OSError:
             time.sleep(0.2)
     proc.kill()
     raise SystemExit("the server did not start within 60 s")
@@ -178,14 +244,9 @@ def start_server(data: Path) -> tuple[subprocess.Popen[bytes], str]:
 
 async def load(url: str, runs: int, duration: float, rate: float, lockstep: bool) -> dict[str, Any]:
     out: dict[str, Any] = {"runs": {}, "errors": [], "requests": 0, "lost": 0}
-    limits = httpx.Limits(max_connections=runs + 4)
-    async with httpx.AsyncClient(base_url=url, timeout=TIMEOUT_S, limits=limits) as client:
-        await asyncio.gather(
-            *(
-                drive(client, seed, duration, rate, 0.0 if lockstep else seed / runs, out)
-                for seed in range(runs)
-            )
-        )
+    await asyncio.gather(
+        *(drive(url, seed, duration, rate, 0.0 if lockstep else seed / runs, out) for seed in range(runs))
+    )
     return out
 
 
