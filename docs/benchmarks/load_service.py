@@ -16,7 +16,9 @@ the run's instance with the events it accepted, run after the load.
     .venv/bin/python docs/benchmarks/load_service.py --url http://127.0.0.1:8000
 
 Prints one JSON summary (and writes it with ``--out``): requests, errors, lost events,
-p50/p95 latency, p50/p95 of the solver's own stage time, and p50/p95 of their ratio per stage.
+p50/p95 latency, p50/p95 of the solver's own stage time, and p50/p95 of their ratio per stage;
+besides, the same stages' times as the service's workers measured them under the load, and
+what each request took above its stage's own time there.
 """
 
 from __future__ import annotations
@@ -272,11 +274,12 @@ def main() -> None:
             if proc is not None:
                 proc.terminate()
                 proc.wait(timeout=30)
-        latency, solver, ratio, in_service = [], [], [], []
+        latency, solver, ratio, in_service, above = [], [], [], [], []
         for run in out["runs"].values():
             base = solver_times(run["instance"], run["events"], tmp) if run["events"] else []
             latency += run["latency"]
             in_service += [s["total_s"] for s in run["stats"]]
+            above += [lat - s["total_s"] for lat, s in zip(run["latency"], run["stats"], strict=True)]
             solver += base
             ratio += [lat / max(b, 1e-4) for lat, b in zip(run["latency"], base, strict=True)]
         summary = {
@@ -294,6 +297,8 @@ def main() -> None:
             "solver_stage_s": quantiles(solver),
             # the same stages' total_s as the service's workers measured them, under the load
             "service_stage_s": quantiles(in_service),
+            # what a request costs above its own stage: HTTP, the pipe, the store, waiting for a core
+            "latency_above_stage_s": quantiles(above),
             "latency_over_solver": quantiles(ratio),
             "loadavg": os.getloadavg(),
             "cpus": os.cpu_count(),
