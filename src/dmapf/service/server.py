@@ -17,9 +17,10 @@ def serve(config: ServiceConfig) -> None:
             host=config.host,
             port=config.port,
             log_level="warning",
-            # httptools' parser and uvloop (the service extra) when installed, else h11 and asyncio
+            # httptools' parser (the service extra) when installed, else h11; asyncio's own loop
+            # (uvloop saves little here: the time goes to the solver, the pipe and the store)
             http="auto",
-            loop="auto",
+            loop="asyncio",
             timeout_graceful_shutdown=3,  # open event streams would hold a stop forever
         )
     )

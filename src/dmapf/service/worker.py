@@ -12,6 +12,7 @@ from __future__ import annotations
 import asyncio
 import multiprocessing
 import multiprocessing.forkserver
+import os
 import time
 from collections.abc import Sequence
 from dataclasses import dataclass
@@ -162,6 +163,9 @@ class RunWorker:
             raise
         finally:
             loop.remove_reader(fd)
+        # Some event loops (uvloop) make a watched descriptor non-blocking; recv must wait for the
+        # rest of an answer larger than the pipe's buffer (a big plan), not fail half-way.
+        os.set_blocking(fd, True)
         try:
             return self._conn.recv()
         except (EOFError, OSError):
