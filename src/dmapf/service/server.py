@@ -17,6 +17,10 @@ def serve(config: ServiceConfig) -> None:
             host=config.host,
             port=config.port,
             log_level="warning",
+            # httptools' parser (the service extra) when installed, else h11; asyncio's own loop
+            # (uvloop saves little here: the time goes to the solver, the pipe and the store)
+            http="auto",
+            loop="asyncio",
             timeout_graceful_shutdown=3,  # open event streams would hold a stop forever
         )
     )
