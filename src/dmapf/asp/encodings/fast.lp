@@ -68,6 +68,9 @@ replanned(s,a,A) :- tail(s,a,A).
 % the makespan is at least T when some agent is not at its goal at T-1 (outside, or elsewhere)
 busy(s,a,T) :- late(s,a,B), agent(s,A), goal(s,A,G), at(s,a,A,N,T-1), N != G, T > B.
 busy(s,a,T) :- busy(s,a,T+1), late(s,a,B), T > B.
+% an upper bound on the changed paths: those of a plan already known (the kept plan), the
+% measure minimised first, so no plan better than that one is cut
+:- query(s,a), most(s,a,path,U), #count { A : offpath(s,a,A) } > U.
 #minimize { 1@P,A,path : query(s,a), offpath(s,a,A), prio(s,a,path,P);
             1@P,A,plan : query(s,a), replanned(s,a,A), prio(s,a,plan,P);
             1@P,A,T : query(s,a), moved(s,a,A,T), prio(s,a,position,P);

@@ -35,7 +35,7 @@ from clingo import Function, Symbol
 
 from dmapf.asp import control as ctlx
 from dmapf.asp.fast import program
-from dmapf.asp.fast.attempts import Attempt
+from dmapf.asp.fast.attempts import Attempt, previous_nodes
 from dmapf.asp.fast.facts import number
 from dmapf.asp.fast.graphs import Stage, vertex_id
 from dmapf.asp.fast.models import Positions, decode, merge
@@ -43,10 +43,11 @@ from dmapf.asp.session import SolveStats
 from dmapf.costs import plan_costs
 from dmapf.metrics import quality
 from dmapf.model import AgentId, AtGoal, Grid, Objective, Plan, Settings, Vertex
+from dmapf.search import prioritized
 from dmapf.status import Status
 
 CHANGES_HEADER = "#program changes(s,a,h)."
-CHANGES_FACTS = ("old", "onpath", "was", "gone", "tail", "prio", "late")  # changes_facts
+CHANGES_FACTS = ("old", "onpath", "was", "gone", "tail", "prio", "late", "most")  # changes_facts
 CHANGES_RULES = ("inside", "same", "moved", "offpath", "replanned", "busy")  # the part's heads
 _NAMES = re.compile(r"\b(" + "|".join((*program.ATTEMPT_PREDICATES, *CHANGES_FACTS, *CHANGES_RULES)) + r")\(")
 
@@ -65,12 +66,12 @@ FULL_WINDOW_CELLS = 5_000
 CHANGES_MARGIN = 4
 
 # The changes attempt's own time limit: BUDGET_FACTOR times what the stage took to find its
-# optimal makespan, at least BUDGET_FLOOR seconds (and never past the run's deadline). The best
-# plan found by then is kept if it is no worse than the plan found; the minimum is then unproven.
-# The limit includes the attempt's grounding (1-5 s on experiment 2's maps, which left too little
-# of a 5 s floor to the solver under load).
-BUDGET_FACTOR = 10.0
-BUDGET_FLOOR = 10.0
+# optimal makespan (the whole of `--changes any`'s work), at least BUDGET_FLOOR seconds, never
+# past the run's deadline. It covers the kept plan (below) and the attempt's grounding and
+# solving: a grounding the budget cannot afford is not started. At the limit the best plan known
+# is kept (the kept plan, the attempt's best model or the plan found), the minimum unproven.
+BUDGET_FACTOR = 1.0
+BUDGET_FLOOR = 1.0
 
 # ground and solve one attempt, with extra parts added to the control (the session's _attempt_at)
 SolveAttempt = Callable[
@@ -125,9 +126,17 @@ def makespan_of(stage: Stage, positions: Positions) -> int:
 
 
 def changes_facts(
-    grid: Grid, settings: Settings, stage: Stage, n: int, before: Before, h: int, optimal: int
+    grid: Grid,
+    settings: Settings,
+    stage: Stage,
+    n: int,
+    before: Before,
+    h: int,
+    optimal: int,
+    most: int | None = None,
 ) -> Iterator[Symbol]:
-    """The facts of the changes part for attempt ``n`` at horizon ``h`` (``optimal``: h*)."""
+    """The facts of the changes part for attempt ``n`` at horizon ``h`` (``optimal``: h*);
+    ``most``: at most this many changed paths (the first measure; makespan objective only)."""
     S, N = number(stage.index), number(n)
     stay = settings.at_goal is AtGoal.STAY
     k = stage.time
@@ -135,6 +144,8 @@ def changes_facts(
     def name(p: str) -> str:
         return program.renamed(p, n)
 
+    if most is not None:
+        yield Function(name("most"), [S, N, Function("path"), number(most)])
     for measure, p in (PRIORITIES if h == optimal else SLACK_PRIORITIES).items():
         yield Function(name("prio"), [S, N, Function(measure), number(p)])
     if h > optimal:
@@ -208,6 +219,42 @@ def changes_window(stage: Stage, h: int, full: int, found: Plan, before: Before,
     return Attempt(delays, narrow)
 
 
+def kept_plan(
+    grid: Grid, settings: Settings, stage: Stage, before: Before, optimal: int, deadline: float | None
+) -> Positions | None:
+    """A plan of the stage with makespan at most ``optimal`` in which the old agents keep their
+    remaining plans where they can, as positions, or None (none found in the planner's budget).
+
+    Prioritized planning (:func:`dmapf.search.prioritized.plan`): each old agent prefers its
+    nodes from k on in the plan before the event (as the session's hint does), and goes first;
+    the new agents are planned around them by space-time A*. A new agent that finds no way is
+    promoted before the old agents, which then keep their plans unless it crosses them: only
+    those are re-planned. Each agent's graph is the method's, so the plan is one of the method."""
+    k = stage.time
+    walkers = [
+        prioritized.Walker(
+            i,
+            sa.graph.begin,
+            sa.graph.goal,
+            sa.graph.links,
+            sa.graph.vertex,
+            sa.dgoal,
+            sa.graph.confined,
+            previous_nodes(grid, sa, k, before.plan) if i in before.old else None,
+        )
+        for i, sa in stage.agents.items()
+    ]
+    stay, following = settings.at_goal is AtGoal.STAY, settings.following_conflicts
+    paths = prioritized.plan(
+        walkers, k, optimal, stay=stay, following=following, target=optimal, deadline=deadline
+    )
+    if paths is None:
+        return None
+    return {
+        a: {k + t: stage.agents[a].graph.vertex.get(n) for t, n in enumerate(p)} for a, p in paths.items()
+    }
+
+
 def fewest_changes(
     solve_attempt: SolveAttempt,
     control: clingo.Control,
@@ -229,19 +276,44 @@ def fewest_changes(
     ``slack`` steps above the optimal horizon ``optimal``, or None: then the caller keeps
     ``found``, the plan of its horizon search.
 
-    A plan is returned when its minimum is proven, or else when it is no worse than ``found`` in
-    the order the attempt minimises (a smaller window, or the deadline or the attempt's budget
-    came first: see BUDGET_FACTOR; ``spent`` is what the stage took so far, in seconds)."""
+    Makespan objective: first the kept plan (:func:`kept_plan`). When it changes nothing, it is
+    the minimum, proven, and no attempt is grounded; else the better of it and ``found`` is the
+    plan to beat, and its changed paths bound the attempt's (the ``most`` fact).
+
+    A plan is returned when its minimum is proven, or else the best known in the order the
+    attempt minimises: the attempt's (from a smaller window, or cut short by the deadline or the
+    attempt's budget: see BUDGET_FACTOR; ``spent`` is what the stage took so far, in seconds),
+    or the kept plan when that is better than both."""
     budget = time.monotonic() + max(BUDGET_FLOOR, BUDGET_FACTOR * spent)
     deadline = budget if deadline is None else min(deadline, budget)
     h = min(optimal + slack, cap)
     full = h - stage.time - min_dist  # a delay bound this large cuts nothing
     stay = settings.at_goal is AtGoal.STAY
-    window = changes_window(stage, h, full, found, before, stay)
+    late = h > optimal
+
+    def key(plan: Plan, makespan: int) -> tuple[int, ...]:
+        return order(grid, settings, stage, before, plan, makespan, late)
+
+    best: Fewest | None = None  # the kept plan, when it is better than the plan found
+    best_key = key(found, optimal)
+    most = None
+    if settings.objective is Objective.MAKESPAN:
+        kept = kept_plan(grid, settings, stage, before, optimal, deadline)
+        if kept is not None:
+            plan = merge(prefix, kept, stage.time)
+            makespan = makespan_of(stage, kept)
+            mine = key(plan, makespan)
+            if not any(order(grid, settings, stage, before, plan, makespan, False)):
+                return Fewest(plan, makespan, True)  # nothing changed, at h*: nothing is lower
+            if mine < best_key:
+                best, best_key = Fewest(plan, makespan, False), mine
+        # the changed paths come first (cost is 0: makespan objective), with or without a slack
+        most = best_key[0] if late else best_key[1]
+    window = changes_window(stage, h, full, best.plan if best else found, before, stay)
     complete = all(d >= full for d in window.delays.values())
 
     def extra(n: int) -> list[ctlx.Part]:
-        made = list(changes_facts(grid, settings, stage, n, before, h, optimal))
+        made = list(changes_facts(grid, settings, stage, n, before, h, optimal, most))
         ctlx.add_facts(control, made, stats)
         name = f"changes{n}"
         control.add(name, ["s", "a", "h"], changes_copy(n))
@@ -262,19 +334,19 @@ def fewest_changes(
     finally:
         solve_conf.models, solver_conf.opt_strategy = models, strategy
     if status is not Status.OK:
-        return None
+        return best
     positions = decode(stage, grid.width, symbols)
     plan = merge(prefix, positions, stage.time)
     makespan = makespan_of(stage, positions)
-    mine = order(grid, settings, stage, before, plan, makespan, h > optimal)
+    mine = key(plan, makespan)
     # proven: the optimisation finished on the full window; or it found no change at all at the
     # optimal makespan, which no window can better
     unchanged = settings.objective is Objective.MAKESPAN and h == optimal and not any(mine)
     proven = not ctlx.expired(deadline) and (complete or unchanged)
-    # A plan of a smaller window, or of an interrupted optimisation, may be worse than the plan
-    # found (for the cost, or for the changes): it is taken only when it is not.
-    if not proven and mine > order(grid, settings, stage, before, found, optimal, h > optimal):
-        return None
+    # A plan of a smaller window, or of an interrupted optimisation, may be worse than the best
+    # known (for the cost, or for the changes): it is taken only when it is not.
+    if not proven and mine > best_key:
+        return best
     return Fewest(plan, makespan, proven)
 
 
