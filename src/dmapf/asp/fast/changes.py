@@ -26,7 +26,7 @@ from __future__ import annotations
 
 import re
 import time
-from collections.abc import Callable, Iterator
+from collections.abc import Callable, Collection, Iterator
 from dataclasses import dataclass
 from functools import cache
 
@@ -71,6 +71,9 @@ CHANGES_MARGIN = 4
 # solving: a grounding the budget cannot afford is not started. At the limit the best plan known
 # is kept (the kept plan, the attempt's best model or the plan found), the minimum unproven.
 BUDGET_FACTOR = 1.0
+# The A* expansions of each try of the kept plan (the prioritized planner's default is 400,000:
+# about a second on experiment 2's maps, the whole of the budget's floor).
+KEPT_EXPANSIONS = 100_000
 BUDGET_FLOOR = 1.0
 
 # ground and solve one attempt, with extra parts added to the control (the session's _attempt_at)
@@ -226,33 +229,92 @@ def kept_plan(
     remaining plans where they can, as positions, or None (none found in the planner's budget).
 
     Prioritized planning (:func:`dmapf.search.prioritized.plan`): each old agent prefers its
-    nodes from k on in the plan before the event (as the session's hint does), and goes first;
-    the new agents are planned around them by space-time A*. A new agent that finds no way is
-    promoted before the old agents, which then keep their plans unless it crosses them: only
-    those are re-planned. Each agent's graph is the method's, so the plan is one of the method."""
+    nodes from k on in the plan before the event (as the session's hint does) and goes first;
+    the new agents are planned around them by space-time A*, and one that finds no way is
+    promoted before them. Three tries, the first that finds a plan answers: every old agent
+    confined to its old path (retimed at most: no changed path); then free the old agents that
+    block a new agent: one that finds no way among the confined old agents alone frees those
+    whose old plan crosses its own shortest way (planned as if no one else were there); then
+    all of them. Each agent's graph is the method's, so the plan is one of the method. Each try
+    has KEPT_EXPANSIONS A* expansions (the ones of single new agents a tenth of that)."""
     k = stage.time
-    walkers = [
-        prioritized.Walker(
-            i,
-            sa.graph.begin,
-            sa.graph.goal,
-            sa.graph.links,
-            sa.graph.vertex,
-            sa.dgoal,
-            sa.graph.confined,
-            previous_nodes(grid, sa, k, before.plan) if i in before.old else None,
-        )
-        for i, sa in stage.agents.items()
-    ]
     stay, following = settings.at_goal is AtGoal.STAY, settings.following_conflicts
-    paths = prioritized.plan(
-        walkers, k, optimal, stay=stay, following=following, target=optimal, deadline=deadline
-    )
-    if paths is None:
-        return None
-    return {
-        a: {k + t: stage.agents[a].graph.vertex.get(n) for t, n in enumerate(p)} for a, p in paths.items()
-    }
+    old = {a for a in stage.agents if a in before.old and a in before.plan.by_agent}
+
+    def walkers(free: Collection[AgentId]) -> list[prioritized.Walker]:
+        out = []
+        for i, sa in stage.agents.items():
+            g = sa.graph
+            confined, preferred = g.confined, None
+            if i in old:
+                preferred = previous_nodes(grid, sa, k, before.plan)
+                if i not in free:
+                    path = frozenset(before.plan.by_agent[i].path)
+                    confined = path if confined is None else confined & path
+            out.append(
+                prioritized.Walker(i, g.begin, g.goal, g.links, g.vertex, sa.dgoal, confined, preferred)
+            )
+        return out
+
+    def attempt(ws: list[prioritized.Walker], budget: int = KEPT_EXPANSIONS) -> Positions | None:
+        paths = prioritized.plan(
+            ws, k, optimal, stay=stay, following=following, target=optimal, budget=budget, deadline=deadline
+        )
+        if paths is None:
+            return None
+        return {
+            a: {k + t: stage.agents[a].graph.vertex.get(n) for t, n in enumerate(p)} for a, p in paths.items()
+        }
+
+    confined = walkers(())
+    kept = attempt(confined)
+    if kept is None and not prioritized.expired(deadline):
+        fixed = [w for w in confined if w.id in old]
+        free: set[AgentId] = set()
+        for w in confined:
+            if w.id in old or attempt([*fixed, w], KEPT_EXPANSIONS // 10) is not None:
+                continue
+            alone = attempt([w], KEPT_EXPANSIONS // 10)
+            if alone is not None:
+                free |= crossing(before.plan, old, alone, k, optimal, stay, following)
+        if free:
+            kept = attempt(walkers(free))
+    if kept is None and not prioritized.expired(deadline):
+        kept = attempt(walkers(old))
+    return kept
+
+
+def crossing(
+    plan: Plan, old: set[AgentId], others: Positions, k: int, h: int, stay: bool, following: bool
+) -> set[AgentId]:
+    """The agents of ``old`` whose positions in ``plan`` from ``k`` to ``h`` conflict with the
+    positions ``others`` (vertex and swapping conflicts; following ones with ``following``)."""
+
+    def at(pos: dict[int, Vertex | None], t: int) -> Vertex | None:
+        if t in pos:
+            return pos[t]
+        return pos[max(pos)] if stay and pos and max(pos) < t else None
+
+    cells: set[tuple[Vertex, int]] = set()
+    moves: set[tuple[Vertex, Vertex, int]] = set()
+    for pos in others.values():
+        for t in range(k, h + 1):
+            v, u = at(pos, t), at(pos, t - 1)
+            if v is not None:
+                cells.add((v, t))
+                if u is not None and u != v:
+                    moves.add((u, v, t))
+    near = (-1, 0, 1) if following else (0,)
+    out = set()
+    for a in old:
+        for t in range(k, h + 1):
+            v, u = plan.position(a, t, stay), plan.position(a, t - 1, stay)
+            if v is None:
+                continue
+            if any((v, t + d) in cells for d in near) or (u is not None and (v, u, t) in moves):
+                out.add(a)
+                break
+    return out
 
 
 def fewest_changes(
