@@ -265,3 +265,62 @@ def test_min_under_other_settings_keeps_the_objective_and_never_changes_more(set
             assert a.sop == b.sop
         assert _key(*tight, stay=stay) <= _key(*loose, stay=stay)
         assert b.changes_optimal is True
+
+
+def test_a_kept_plan_that_changes_nothing_is_the_proven_minimum_without_an_attempt() -> None:
+    """Old agents along the top row, a new one joining along the bottom row: the kept plan (every
+    old agent on its old plan, the new one around them) changes nothing, so no changes attempt
+    is solved (the stage makes the solve calls of `any`), and it is proven."""
+    from dataclasses import replace
+
+    grid = Grid(5, 3)
+    instance = Instance(grid, (Agent(1, (0, 0), (4, 0)), Agent(2, (4, 1), (0, 1))))
+    event = Event(1, join=(Agent(9, (0, 2), (4, 2)),))
+    loose = _run(instance, event, MethodSpec())
+    tight = _run(instance, event, replace(MethodSpec(), changes=Changes.MIN))
+    assert loose is not None and tight is not None
+    a, b = loose[1].stages[1], tight[1].stages[1]
+    assert _key(*tight) == (0, 0, 0)
+    assert b.changes_optimal is True and b.makespan == a.makespan
+    assert b.solve_calls == a.solve_calls
+
+
+def test_crossing_names_the_old_agents_in_the_way() -> None:
+    """Vertex and swapping conflicts with the other positions, and with following conflicts the
+    steps just before and after."""
+    from dmapf.asp.fast.changes import crossing
+
+    plan = Plan.of([Traversal(1, 0, ((0, 0), (1, 0), (2, 0))), Traversal(2, 0, ((0, 1), (0, 1), (0, 1)))])
+    same_cell = {9: {1: (1, 0)}}
+    swap = {9: {0: (1, 0), 1: (0, 0)}}
+    after = {9: {2: (1, 1), 3: (1, 0)}}  # on (1, 0) two steps after agent 1 left it
+    just_after = {9: {1: (1, 1), 2: (1, 0)}}
+    assert crossing(plan, {1, 2}, same_cell, 0, 3, True, False) == {1}
+    assert crossing(plan, {1, 2}, swap, 0, 3, True, False) == {1}
+    assert crossing(plan, {1, 2}, after, 0, 3, True, True) == set()
+    assert crossing(plan, {1, 2}, just_after, 0, 3, True, False) == set()
+    assert crossing(plan, {1, 2}, just_after, 0, 3, True, True) == {1}
+    stays = {9: {0: (1, 1), 1: (0, 1)}}  # reaches agent 2's vertex and stays there (stay mode)
+    assert crossing(plan, {1, 2}, stays, 0, 3, True, False) == {2}
+
+
+def test_with_no_budget_the_best_plan_known_is_kept_unproven(monkeypatch: pytest.MonkeyPatch) -> None:
+    """A changes attempt with no time left is not started: the stage answers with the best plan
+    known (the kept plan or the plan found), at the same makespan, no worse than `any`'s, and
+    changes_optimal false. Here the least makespan needs the old agent to step off its goal, so
+    no kept plan changes nothing."""
+    from dataclasses import replace
+
+    import dmapf.asp.fast.changes as changes
+
+    monkeypatch.setattr(changes, "BUDGET_FLOOR", 0.0)
+    monkeypatch.setattr(changes, "BUDGET_FACTOR", 0.0)
+    instance = Instance(Grid(3, 2), (Agent(1, (0, 0), (1, 0)),))
+    event = Event(1, join=(Agent(9, (2, 0), (0, 0)),))
+    loose = _run(instance, event, MethodSpec())
+    tight = _run(instance, event, replace(MethodSpec(), changes=Changes.MIN))
+    assert loose is not None and tight is not None
+    a, b = loose[1].stages[1], tight[1].stages[1]
+    assert a.makespan == b.makespan == 3
+    assert b.changes_optimal is False
+    assert (0, 0, 0) < _key(*tight) <= _key(*loose)
