@@ -1,7 +1,11 @@
 """Fewest changes (``--changes min``, SPEC section 3) on the fast encoding.
 
-After the horizon search of a stage after an event has found the optimal horizon ``h*``, one more
-attempt grounds the *full* window at ``h = h* + slack`` (``--makespan-slack``; 0 by default) and,
+After the horizon search of a stage after an event has found the optimal horizon ``h*``, with the
+makespan objective a kept plan comes first (:func:`kept_plan`: the old agents on their plans
+before the event, the new ones planned around them, no grounding): when it changes nothing it is
+the minimum, proven; else it is the plan to beat if it is better than the search's. Then one more
+attempt grounds a window (the full one when it is small: :func:`changes_window`) at
+``h = h* + slack`` (``--makespan-slack``; 0 by default) and,
 beside its step copy, a copy of the ``changes(s,a,h)`` part of ``encodings/fast.lp`` under the
 same attempt's names. That part counts, against the plan being executed before the event, the
 old agents with a changed path, those with a changed plan and the differing (agent, time)
@@ -18,8 +22,10 @@ The plan before the event, per kind of agent (docs/design.md, "Fewest changes"):
 - an agent that vanished at its goal before the event, or vanishes exactly at ``k``, and an agent
   that leaves at ``k`` are not in the stage: they are no old agents and count in no measure.
 
-The minimum is proven (``changes_optimal``) when clingo's optimisation finished before the
-deadline: the window is the full one, so no plan of the method at that horizon is left out.
+The minimum is proven (``changes_optimal``) when the kept plan or the attempt changed nothing at
+``h*`` (nothing is lower), or when clingo's optimisation finished before the deadline on the full
+window (no plan of the method at that horizon is left out). Both share one time limit, about what
+the stage took so far (BUDGET_FACTOR); at it the best plan known answers, unproven.
 """
 
 from __future__ import annotations
