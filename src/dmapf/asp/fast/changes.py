@@ -47,6 +47,7 @@ from dmapf.asp.fast.graphs import Stage, vertex_id
 from dmapf.asp.fast.models import Positions, decode, merge
 from dmapf.asp.session import SolveStats
 from dmapf.costs import plan_costs
+from dmapf.methods.tunnels import tunnel_vertices
 from dmapf.metrics import quality
 from dmapf.model import AgentId, AtGoal, Grid, Objective, Plan, Settings, Vertex
 from dmapf.search import prioritized
@@ -70,17 +71,24 @@ FULL_WINDOW_CELLS = 5_000
 # Otherwise each agent may arrive this many steps later than in the plan found or the plan before
 # (Table 2 sample, room, Replan: 7 changed plans with 2, 5 with 4; with 6 the budget ran out).
 CHANGES_MARGIN = 4
+# and each new agent keeps within this many steps of its path in that plan (random-32-32-20,
+# i1-input2, Replan: the attempt grounds in 1.2 s instead of 2.1 s and finds the same 1 changed
+# plan; room, i1-input1: 10 changed plans in 22 s, against 9 in 27 s on the wider window)
+NEW_CORRIDOR = 2
 
 # The changes attempt's own time limit: BUDGET_FACTOR times what the stage took to find its
 # optimal makespan (the whole of `--changes any`'s work), at least BUDGET_FLOOR seconds, never
 # past the run's deadline. It covers the kept plan (below) and the attempt's grounding and
 # solving: a grounding the budget cannot afford is not started. At the limit the best plan known
 # is kept (the kept plan, the attempt's best model or the plan found), the minimum unproven.
+# On experiment 2's sample a floor of 2 s lets random-32-32-20's quick stages find 1 changed
+# plan where 1 s leaves the kept plan's 5; on room's quick stages the attempt's grounding is
+# then refused at once, and 3 s only starts one that finds nothing better.
 BUDGET_FACTOR = 1.0
+BUDGET_FLOOR = 2.0
 # The A* expansions of each try of the kept plan (the prioritized planner's default is 400,000:
-# about a second on experiment 2's maps, the whole of the budget's floor).
+# about a second on experiment 2's maps, half the budget's floor).
 KEPT_EXPANSIONS = 100_000
-BUDGET_FLOOR = 1.0
 
 # ground and solve one attempt, with extra parts added to the control (the session's _attempt_at)
 SolveAttempt = Callable[
@@ -208,11 +216,15 @@ def arrival(plan: Plan, a: AgentId, goal: Vertex, k: int, stay: bool) -> int:
     return t
 
 
-def changes_window(stage: Stage, h: int, full: int, found: Plan, before: Before, stay: bool) -> Attempt:
+def changes_window(
+    grid: Grid, stage: Stage, h: int, full: int, found: Plan, before: Before, stay: bool
+) -> Attempt:
     """The window the changes attempt grounds: the full one (delay bound ``full``) when it has at
     most FULL_WINDOW_CELLS cells. Else each agent's delay bound is the largest it has in the plan
-    found and the plan before the event, plus CHANGES_MARGIN; and an old agent on the grid keeps
-    to the vertices of those two plans: its old path, retimed, or the detour found."""
+    found and the plan before the event, plus CHANGES_MARGIN; an old agent on the grid keeps to
+    the vertices of those two plans (its old path, retimed, or the detour found), and a new one
+    to the vertices within NEW_CORRIDOR of its path in the plan found (the changes are the old
+    agents', so the new ones need only room to step aside)."""
     everything = Attempt({i: full for i in stage.agents})
     if window_cells(stage, h, everything) <= FULL_WINDOW_CELLS:
         return everything
@@ -225,6 +237,8 @@ def changes_window(stage: Stage, h: int, full: int, found: Plan, before: Before,
         delays[i] = min(full, max(0, late) + CHANGES_MARGIN)
         if i in before.old and not sa.graph.along_path:
             narrow[i] = frozenset(v for p in plans if (r := p.by_agent.get(i)) for v in r.path)
+        elif i not in before.old and (r := found.by_agent.get(i)) is not None:
+            narrow[i] = tunnel_vertices(grid, r.vertices(), NEW_CORRIDOR)
     return Attempt(delays, narrow)
 
 
@@ -377,7 +391,7 @@ def fewest_changes(
                 best, best_key = Fewest(plan, makespan, False), mine
         # the changed paths come first (cost is 0: makespan objective), with or without a slack
         most = best_key[0] if late else best_key[1]
-    window = changes_window(stage, h, full, best.plan if best else found, before, stay)
+    window = changes_window(grid, stage, h, full, best.plan if best else found, before, stay)
     complete = all(d >= full for d in window.delays.values())
 
     def extra(n: int) -> list[ctlx.Part]:
