@@ -324,3 +324,30 @@ def test_with_no_budget_the_best_plan_known_is_kept_unproven(monkeypatch: pytest
     assert a.makespan == b.makespan == 3
     assert b.changes_optimal is False
     assert (0, 0, 0) < _key(*tight) <= _key(*loose)
+
+
+def test_the_narrow_window_keeps_the_makespan_and_never_changes_more(monkeypatch: pytest.MonkeyPatch) -> None:
+    """With every full window counted too large (as on experiment 2's maps), the attempt grounds
+    the window near the best known plan and the plan before (new agents in a corridor around
+    theirs): its plans are valid, at the optimal makespan, and change no more than `any`'s."""
+    from dataclasses import replace
+
+    import dmapf.asp.fast.changes as changes
+
+    monkeypatch.setattr(changes, "FULL_WINDOW_CELLS", 0)
+    checked = 0
+    for seed in range(8):
+        instance, event = _case(seed)
+        loose = _run(instance, event, MethodSpec())  # _run validates every plan
+        if loose is None:
+            continue
+        tight = _run(instance, event, replace(MethodSpec(), changes=Changes.MIN))
+        assert tight is not None
+        a, b = loose[1].stages[1], tight[1].stages[1]
+        assert a.makespan == b.makespan
+        assert _key(*tight) <= _key(*loose)
+        assert b.changes_optimal is not None
+        if b.changes_optimal:  # proven only by changing nothing
+            assert _key(*tight) == (0, 0, 0)
+        checked += 1
+    assert checked
