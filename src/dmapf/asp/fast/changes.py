@@ -68,8 +68,9 @@ SLACK_PRIORITIES = {"path": 3, "plan": 2, "makespan": 1, "position": -1}
 # proven: larger full windows take long to ground (random-32-32-10, i1-input5: 40 agents, 58,722
 # cells, about 40 s).
 FULL_WINDOW_CELLS = 5_000
-# Otherwise each agent may arrive this many steps later than in the plan found or the plan before
-# (Table 2 sample, room, Replan: 7 changed plans with 2, 5 with 4; with 6 the budget ran out).
+# Otherwise each agent may arrive this many steps later than in the best known plan or the plan
+# before the event (Table 2 sample, room, Replan: 7 changed plans with 2, 5 with 4; with 6 the
+# budget ran out).
 CHANGES_MARGIN = 4
 # and each new agent keeps within this many steps of its path in that plan (random-32-32-20,
 # i1-input2, Replan: the attempt grounds in 1.2 s instead of 2.1 s and finds the same 1 changed
@@ -217,14 +218,14 @@ def arrival(plan: Plan, a: AgentId, goal: Vertex, k: int, stay: bool) -> int:
 
 
 def changes_window(
-    grid: Grid, stage: Stage, h: int, full: int, found: Plan, before: Before, stay: bool
+    grid: Grid, stage: Stage, h: int, full: int, known: Plan, before: Before, stay: bool
 ) -> Attempt:
     """The window the changes attempt grounds: the full one (delay bound ``full``) when it has at
-    most FULL_WINDOW_CELLS cells. Else each agent's delay bound is the largest it has in the plan
-    found and the plan before the event, plus CHANGES_MARGIN; an old agent on the grid keeps to
-    the vertices of those two plans (its old path, retimed, or the detour found), and a new one
-    to the vertices within NEW_CORRIDOR of its path in the plan found (the changes are the old
-    agents', so the new ones need only room to step aside)."""
+    most FULL_WINDOW_CELLS cells. Else each agent's delay bound is the largest it has in the best
+    known plan ``known`` and the plan before the event, plus CHANGES_MARGIN; an old agent on the
+    grid keeps to the vertices of those two plans (its old path, retimed, or the detour found),
+    and a new one to the vertices within NEW_CORRIDOR of its path in ``known`` (the changes are
+    the old agents', so the new ones need only room to step aside)."""
     everything = Attempt({i: full for i in stage.agents})
     if window_cells(stage, h, everything) <= FULL_WINDOW_CELLS:
         return everything
@@ -232,12 +233,12 @@ def changes_window(
     narrow: dict[AgentId, frozenset[Vertex]] = {}
     for i, sa in stage.agents.items():
         dist = sa.dgoal[sa.graph.begin]
-        plans = [found] if i not in before.old else [found, before.plan]
+        plans = [known] if i not in before.old else [known, before.plan]
         late = max(arrival(p, i, sa.agent.goal, stage.time, stay) - stage.time - dist for p in plans)
         delays[i] = min(full, max(0, late) + CHANGES_MARGIN)
         if i in before.old and not sa.graph.along_path:
             narrow[i] = frozenset(v for p in plans if (r := p.by_agent.get(i)) for v in r.path)
-        elif i not in before.old and (r := found.by_agent.get(i)) is not None:
+        elif i not in before.old and (r := known.by_agent.get(i)) is not None:
             narrow[i] = tunnel_vertices(grid, r.vertices(), NEW_CORRIDOR)
     return Attempt(delays, narrow)
 
