@@ -1,7 +1,11 @@
 """Fewest changes (``--changes min``, SPEC section 3) on the fast encoding.
 
-After the horizon search of a stage after an event has found the optimal horizon ``h*``, one more
-attempt grounds the *full* window at ``h = h* + slack`` (``--makespan-slack``; 0 by default) and,
+After the horizon search of a stage after an event has found the optimal horizon ``h*``, with the
+makespan objective a kept plan comes first (:func:`kept_plan`: the old agents on their plans
+before the event, the new ones planned around them, no grounding): when it changes nothing it is
+the minimum, proven; else it is the plan to beat if it is better than the search's. Then one more
+attempt grounds a window (the full one when it is small: :func:`changes_window`) at
+``h = h* + slack`` (``--makespan-slack``; 0 by default) and,
 beside its step copy, a copy of the ``changes(s,a,h)`` part of ``encodings/fast.lp`` under the
 same attempt's names. That part counts, against the plan being executed before the event, the
 old agents with a changed path, those with a changed plan and the differing (agent, time)
@@ -18,15 +22,17 @@ The plan before the event, per kind of agent (docs/design.md, "Fewest changes"):
 - an agent that vanished at its goal before the event, or vanishes exactly at ``k``, and an agent
   that leaves at ``k`` are not in the stage: they are no old agents and count in no measure.
 
-The minimum is proven (``changes_optimal``) when clingo's optimisation finished before the
-deadline: the window is the full one, so no plan of the method at that horizon is left out.
+The minimum is proven (``changes_optimal``) when the kept plan or the attempt changed nothing at
+``h*`` (nothing is lower), or when clingo's optimisation finished before the deadline on the full
+window (no plan of the method at that horizon is left out). Both share one time limit, about what
+the stage took so far (BUDGET_FACTOR); at it the best plan known answers, unproven.
 """
 
 from __future__ import annotations
 
 import re
 import time
-from collections.abc import Callable, Iterator
+from collections.abc import Callable, Collection, Iterator
 from dataclasses import dataclass
 from functools import cache
 
@@ -35,18 +41,20 @@ from clingo import Function, Symbol
 
 from dmapf.asp import control as ctlx
 from dmapf.asp.fast import program
-from dmapf.asp.fast.attempts import Attempt
+from dmapf.asp.fast.attempts import Attempt, previous_nodes
 from dmapf.asp.fast.facts import number
 from dmapf.asp.fast.graphs import Stage, vertex_id
 from dmapf.asp.fast.models import Positions, decode, merge
 from dmapf.asp.session import SolveStats
 from dmapf.costs import plan_costs
+from dmapf.methods.tunnels import tunnel_vertices
 from dmapf.metrics import quality
 from dmapf.model import AgentId, AtGoal, Grid, Objective, Plan, Settings, Vertex
+from dmapf.search import prioritized
 from dmapf.status import Status
 
 CHANGES_HEADER = "#program changes(s,a,h)."
-CHANGES_FACTS = ("old", "onpath", "was", "gone", "tail", "prio", "late")  # changes_facts
+CHANGES_FACTS = ("old", "onpath", "was", "gone", "tail", "prio", "late", "most")  # changes_facts
 CHANGES_RULES = ("inside", "same", "moved", "offpath", "replanned", "busy")  # the part's heads
 _NAMES = re.compile(r"\b(" + "|".join((*program.ATTEMPT_PREDICATES, *CHANGES_FACTS, *CHANGES_RULES)) + r")\(")
 
@@ -60,17 +68,28 @@ SLACK_PRIORITIES = {"path": 3, "plan": 2, "makespan": 1, "position": -1}
 # proven: larger full windows take long to ground (random-32-32-10, i1-input5: 40 agents, 58,722
 # cells, about 40 s).
 FULL_WINDOW_CELLS = 5_000
-# Otherwise each agent may arrive this many steps later than in the plan found or the plan before
-# (Table 2 sample, room, Replan: 7 changed plans with 2, 5 with 4; with 6 the budget ran out).
+# Otherwise each agent may arrive this many steps later than in the best known plan or the plan
+# before the event (Table 2 sample, room, Replan: 7 changed plans with 2, 5 with 4; with 6 the
+# budget ran out).
 CHANGES_MARGIN = 4
+# and each new agent keeps within this many steps of its path in that plan (random-32-32-20,
+# i1-input2, Replan: the attempt grounds in 1.2 s instead of 2.1 s and finds the same 1 changed
+# plan; room, i1-input1: 10 changed plans in 22 s, against 9 in 27 s on the wider window)
+NEW_CORRIDOR = 2
 
 # The changes attempt's own time limit: BUDGET_FACTOR times what the stage took to find its
-# optimal makespan, at least BUDGET_FLOOR seconds (and never past the run's deadline). The best
-# plan found by then is kept if it is no worse than the plan found; the minimum is then unproven.
-# The limit includes the attempt's grounding (1-5 s on experiment 2's maps, which left too little
-# of a 5 s floor to the solver under load).
-BUDGET_FACTOR = 10.0
-BUDGET_FLOOR = 10.0
+# optimal makespan (the whole of `--changes any`'s work), at least BUDGET_FLOOR seconds, never
+# past the run's deadline. It covers the kept plan (below) and the attempt's grounding and
+# solving: a grounding the budget cannot afford is not started. At the limit the best plan known
+# is kept (the kept plan, the attempt's best model or the plan found), the minimum unproven.
+# On experiment 2's sample a floor of 2 s lets random-32-32-20's quick stages find 1 changed
+# plan where 1 s leaves the kept plan's 5; on room's quick stages the attempt's grounding is
+# then refused at once, and 3 s only starts one that finds nothing better.
+BUDGET_FACTOR = 1.0
+BUDGET_FLOOR = 2.0
+# The A* expansions of each try of the kept plan (the prioritized planner's default is 400,000:
+# about a second on experiment 2's maps, half the budget's floor).
+KEPT_EXPANSIONS = 100_000
 
 # ground and solve one attempt, with extra parts added to the control (the session's _attempt_at)
 SolveAttempt = Callable[
@@ -125,9 +144,17 @@ def makespan_of(stage: Stage, positions: Positions) -> int:
 
 
 def changes_facts(
-    grid: Grid, settings: Settings, stage: Stage, n: int, before: Before, h: int, optimal: int
+    grid: Grid,
+    settings: Settings,
+    stage: Stage,
+    n: int,
+    before: Before,
+    h: int,
+    optimal: int,
+    most: int | None = None,
 ) -> Iterator[Symbol]:
-    """The facts of the changes part for attempt ``n`` at horizon ``h`` (``optimal``: h*)."""
+    """The facts of the changes part for attempt ``n`` at horizon ``h`` (``optimal``: h*);
+    ``most``: at most this many changed paths (the first measure; makespan objective only)."""
     S, N = number(stage.index), number(n)
     stay = settings.at_goal is AtGoal.STAY
     k = stage.time
@@ -135,6 +162,8 @@ def changes_facts(
     def name(p: str) -> str:
         return program.renamed(p, n)
 
+    if most is not None:
+        yield Function(name("most"), [S, N, Function("path"), number(most)])
     for measure, p in (PRIORITIES if h == optimal else SLACK_PRIORITIES).items():
         yield Function(name("prio"), [S, N, Function(measure), number(p)])
     if h > optimal:
@@ -188,11 +217,15 @@ def arrival(plan: Plan, a: AgentId, goal: Vertex, k: int, stay: bool) -> int:
     return t
 
 
-def changes_window(stage: Stage, h: int, full: int, found: Plan, before: Before, stay: bool) -> Attempt:
+def changes_window(
+    grid: Grid, stage: Stage, h: int, full: int, known: Plan, before: Before, stay: bool
+) -> Attempt:
     """The window the changes attempt grounds: the full one (delay bound ``full``) when it has at
-    most FULL_WINDOW_CELLS cells. Else each agent's delay bound is the largest it has in the plan
-    found and the plan before the event, plus CHANGES_MARGIN; and an old agent on the grid keeps
-    to the vertices of those two plans: its old path, retimed, or the detour found."""
+    most FULL_WINDOW_CELLS cells. Else each agent's delay bound is the largest it has in the best
+    known plan ``known`` and the plan before the event, plus CHANGES_MARGIN; an old agent on the
+    grid keeps to the vertices of those two plans (its old path, retimed, or the detour found),
+    and a new one to the vertices within NEW_CORRIDOR of its path in ``known`` (the changes are
+    the old agents', so the new ones need only room to step aside)."""
     everything = Attempt({i: full for i in stage.agents})
     if window_cells(stage, h, everything) <= FULL_WINDOW_CELLS:
         return everything
@@ -200,12 +233,109 @@ def changes_window(stage: Stage, h: int, full: int, found: Plan, before: Before,
     narrow: dict[AgentId, frozenset[Vertex]] = {}
     for i, sa in stage.agents.items():
         dist = sa.dgoal[sa.graph.begin]
-        plans = [found] if i not in before.old else [found, before.plan]
+        plans = [known] if i not in before.old else [known, before.plan]
         late = max(arrival(p, i, sa.agent.goal, stage.time, stay) - stage.time - dist for p in plans)
         delays[i] = min(full, max(0, late) + CHANGES_MARGIN)
         if i in before.old and not sa.graph.along_path:
             narrow[i] = frozenset(v for p in plans if (r := p.by_agent.get(i)) for v in r.path)
+        elif i not in before.old and (r := known.by_agent.get(i)) is not None:
+            narrow[i] = tunnel_vertices(grid, r.vertices(), NEW_CORRIDOR)
     return Attempt(delays, narrow)
+
+
+def kept_plan(
+    grid: Grid, settings: Settings, stage: Stage, before: Before, optimal: int, deadline: float | None
+) -> Positions | None:
+    """A plan of the stage with makespan at most ``optimal`` in which the old agents keep their
+    remaining plans where they can, as positions, or None (none found in the planner's budget).
+
+    Prioritized planning (:func:`dmapf.search.prioritized.plan`): each old agent prefers its
+    nodes from k on in the plan before the event (as the session's hint does) and goes first;
+    the new agents are planned around them by space-time A*, and one that finds no way is
+    promoted before them. Three tries, the first that finds a plan answers: every old agent
+    confined to its old path (retimed at most: no changed path); then free the old agents that
+    block a new agent: one that finds no way among the confined old agents alone frees those
+    whose old plan crosses its own shortest way (planned as if no one else were there); then
+    all of them. Each agent's graph is the method's, so the plan is one of the method. Each try
+    has KEPT_EXPANSIONS A* expansions (the ones of single new agents a tenth of that)."""
+    k = stage.time
+    stay, following = settings.at_goal is AtGoal.STAY, settings.following_conflicts
+    old = {a for a in stage.agents if a in before.old and a in before.plan.by_agent}
+
+    def walkers(free: Collection[AgentId]) -> list[prioritized.Walker]:
+        out = []
+        for i, sa in stage.agents.items():
+            g = sa.graph
+            confined, preferred = g.confined, None
+            if i in old:
+                preferred = previous_nodes(grid, sa, k, before.plan)
+                if i not in free:
+                    path = frozenset(before.plan.by_agent[i].path)
+                    confined = path if confined is None else confined & path
+            out.append(
+                prioritized.Walker(i, g.begin, g.goal, g.links, g.vertex, sa.dgoal, confined, preferred)
+            )
+        return out
+
+    def attempt(ws: list[prioritized.Walker], budget: int = KEPT_EXPANSIONS) -> Positions | None:
+        paths = prioritized.plan(
+            ws, k, optimal, stay=stay, following=following, target=optimal, budget=budget, deadline=deadline
+        )
+        if paths is None:
+            return None
+        return {
+            a: {k + t: stage.agents[a].graph.vertex.get(n) for t, n in enumerate(p)} for a, p in paths.items()
+        }
+
+    confined = walkers(())
+    kept = attempt(confined)
+    if kept is None and not prioritized.expired(deadline):
+        fixed = [w for w in confined if w.id in old]
+        free: set[AgentId] = set()
+        for w in confined:
+            if w.id in old or attempt([*fixed, w], KEPT_EXPANSIONS // 10) is not None:
+                continue
+            alone = attempt([w], KEPT_EXPANSIONS // 10)
+            if alone is not None:
+                free |= crossing(before.plan, old, alone, k, optimal, stay, following)
+        if free:
+            kept = attempt(walkers(free))
+    if kept is None and not prioritized.expired(deadline):
+        kept = attempt(walkers(old))
+    return kept
+
+
+def crossing(
+    plan: Plan, old: set[AgentId], others: Positions, k: int, h: int, stay: bool, following: bool
+) -> set[AgentId]:
+    """The agents of ``old`` whose positions in ``plan`` from ``k`` to ``h`` conflict with the
+    positions ``others`` (vertex and swapping conflicts; following ones with ``following``)."""
+
+    def at(pos: dict[int, Vertex | None], t: int) -> Vertex | None:
+        if t in pos:
+            return pos[t]
+        return pos[max(pos)] if stay and pos and max(pos) < t else None
+
+    cells: set[tuple[Vertex, int]] = set()
+    moves: set[tuple[Vertex, Vertex, int]] = set()
+    for pos in others.values():
+        for t in range(k, h + 1):
+            v, u = at(pos, t), at(pos, t - 1)
+            if v is not None:
+                cells.add((v, t))
+                if u is not None and u != v:
+                    moves.add((u, v, t))
+    near = (-1, 0, 1) if following else (0,)
+    out = set()
+    for a in old:
+        for t in range(k, h + 1):
+            v, u = plan.position(a, t, stay), plan.position(a, t - 1, stay)
+            if v is None:
+                continue
+            if any((v, t + d) in cells for d in near) or (u is not None and (v, u, t) in moves):
+                out.add(a)
+                break
+    return out
 
 
 def fewest_changes(
@@ -229,19 +359,44 @@ def fewest_changes(
     ``slack`` steps above the optimal horizon ``optimal``, or None: then the caller keeps
     ``found``, the plan of its horizon search.
 
-    A plan is returned when its minimum is proven, or else when it is no worse than ``found`` in
-    the order the attempt minimises (a smaller window, or the deadline or the attempt's budget
-    came first: see BUDGET_FACTOR; ``spent`` is what the stage took so far, in seconds)."""
+    Makespan objective: first the kept plan (:func:`kept_plan`). When it changes nothing, it is
+    the minimum, proven, and no attempt is grounded; else the better of it and ``found`` is the
+    plan to beat, and its changed paths bound the attempt's (the ``most`` fact).
+
+    A plan is returned when its minimum is proven, or else the best known in the order the
+    attempt minimises: the attempt's (from a smaller window, or cut short by the deadline or the
+    attempt's budget: see BUDGET_FACTOR; ``spent`` is what the stage took so far, in seconds),
+    or the kept plan when that is better than both."""
     budget = time.monotonic() + max(BUDGET_FLOOR, BUDGET_FACTOR * spent)
     deadline = budget if deadline is None else min(deadline, budget)
     h = min(optimal + slack, cap)
     full = h - stage.time - min_dist  # a delay bound this large cuts nothing
     stay = settings.at_goal is AtGoal.STAY
-    window = changes_window(stage, h, full, found, before, stay)
+    late = h > optimal
+
+    def key(plan: Plan, makespan: int) -> tuple[int, ...]:
+        return order(grid, settings, stage, before, plan, makespan, late)
+
+    best: Fewest | None = None  # the kept plan, when it is better than the plan found
+    best_key = key(found, optimal)
+    most = None
+    if settings.objective is Objective.MAKESPAN:
+        kept = kept_plan(grid, settings, stage, before, optimal, deadline)
+        if kept is not None:
+            plan = merge(prefix, kept, stage.time)
+            makespan = makespan_of(stage, kept)
+            mine = key(plan, makespan)
+            if not any(order(grid, settings, stage, before, plan, makespan, False)):
+                return Fewest(plan, makespan, True)  # nothing changed, at h*: nothing is lower
+            if mine < best_key:
+                best, best_key = Fewest(plan, makespan, False), mine
+        # the changed paths come first (cost is 0: makespan objective), with or without a slack
+        most = best_key[0] if late else best_key[1]
+    window = changes_window(grid, stage, h, full, best.plan if best else found, before, stay)
     complete = all(d >= full for d in window.delays.values())
 
     def extra(n: int) -> list[ctlx.Part]:
-        made = list(changes_facts(grid, settings, stage, n, before, h, optimal))
+        made = list(changes_facts(grid, settings, stage, n, before, h, optimal, most))
         ctlx.add_facts(control, made, stats)
         name = f"changes{n}"
         control.add(name, ["s", "a", "h"], changes_copy(n))
@@ -262,19 +417,19 @@ def fewest_changes(
     finally:
         solve_conf.models, solver_conf.opt_strategy = models, strategy
     if status is not Status.OK:
-        return None
+        return best
     positions = decode(stage, grid.width, symbols)
     plan = merge(prefix, positions, stage.time)
     makespan = makespan_of(stage, positions)
-    mine = order(grid, settings, stage, before, plan, makespan, h > optimal)
+    mine = key(plan, makespan)
     # proven: the optimisation finished on the full window; or it found no change at all at the
     # optimal makespan, which no window can better
     unchanged = settings.objective is Objective.MAKESPAN and h == optimal and not any(mine)
     proven = not ctlx.expired(deadline) and (complete or unchanged)
-    # A plan of a smaller window, or of an interrupted optimisation, may be worse than the plan
-    # found (for the cost, or for the changes): it is taken only when it is not.
-    if not proven and mine > order(grid, settings, stage, before, found, optimal, h > optimal):
-        return None
+    # A plan of a smaller window, or of an interrupted optimisation, may be worse than the best
+    # known (for the cost, or for the changes): it is taken only when it is not.
+    if not proven and mine > best_key:
+        return best
     return Fewest(plan, makespan, proven)
 
 
