@@ -73,7 +73,7 @@ def test_every_predicate_the_step_program_reads_is_defined_or_given() -> None:
     given = {"link", "vx", "stay", "vanish", "soc", "sop", "following"}  # the base facts
     stage = {
         *("stagetime", "bound", "agent", "dist", "goal", "waitjoin", "start", "vanishgoal"),
-        *("pathnode", "confined", "intunnel", "home", "dd"),
+        *("pathnode", "home", "dd"),
     }
     defined = HEADS["base"] | HEADS["stage"] | HEADS["step"]
     assert BODIES["step"] <= defined | given | stage | set(program.FACT_PREDICATES)

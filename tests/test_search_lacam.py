@@ -43,7 +43,7 @@ def _walkers(inst: Instance, tunnels: dict[int, frozenset[Vertex]] | None = None
 
 def _walker(sa: StageAgent) -> Walker:
     g = sa.graph
-    return Walker(sa.agent.id, g.begin, g.goal, g.links, g.vertex, sa.dgoal, g.confined)
+    return Walker(sa.agent.id, g.begin, g.goal, g.links, g.vertex, sa.dgoal)
 
 
 def _as_plan(agents: list[StageAgent], paths: dict[int, list[Node]]) -> Plan:

@@ -20,8 +20,8 @@ starts again (another seeded order of ties) with the bound ``H - 1``, and a sear
 nothing in its share of the budget makes way for one with other ties (PIBT's plans vary much
 with them); the plan returned is the one with the earliest last arrival found.
 
-It plans on :class:`~dmapf.search.prioritized.Walker`: each agent's own graph (the grid, a tunnel
-it is ``confined`` to, or the line of its remaining path), a node outside the grid occupying
+It plans on :class:`~dmapf.search.prioritized.Walker`: each agent's own graph (the grid, its tunnel,
+or the line of its remaining path), a node outside the grid occupying
 nothing (waiting to enter), agents that stay on or vanish at their goals, following conflicts.
 """
 
@@ -185,7 +185,7 @@ class _Stepper:
                 return False
             v = self.vertex(i, q)
             if v is not None:
-                if v in at or not w.may_visit(v):
+                if v in at:
                     return False
                 at[v] = i
         was: dict[Vertex, int] = {}

@@ -54,22 +54,16 @@ class Walker:
     links: dict[Node, list[Node]]
     vertex: dict[Node, Vertex]  # nodes absent here (waiting outside) occupy nothing
     dgoal: dict[Node, int]
-    confined: frozenset[Vertex] | None = None  # the only vertices it may visit, if any
     preferred: Sequence[Node] | None = None  # nodes from the stage's time on, tried first
     _successors: dict[Node, list[tuple[Node, Vertex | None, int]]] = field(default_factory=dict, repr=False)
 
-    def may_visit(self, v: Vertex | None) -> bool:
-        return v is None or self.confined is None or v in self.confined
-
     def successors(self, n: Node) -> list[tuple[Node, Vertex | None, int]]:
-        """The nodes after ``n`` (itself first: a wait) that it may visit and that reach its goal,
+        """The nodes after ``n`` (itself first: a wait) that reach its goal,
         with their vertex and distance to the goal (computed once per node)."""
         out = self._successors.get(n)
         if out is None:
             out = self._successors[n] = [
-                (m, self.vertex.get(m), self.dgoal[m])
-                for m in (n, *self.links.get(n, ()))
-                if m in self.dgoal and self.may_visit(self.vertex.get(m))
+                (m, self.vertex.get(m), self.dgoal[m]) for m in (n, *self.links.get(n, ())) if m in self.dgoal
             ]
         return out
 
@@ -228,7 +222,7 @@ def _follow(w: Walker, res: _Reservations, k: int) -> list[Node] | None:
         if prev is not None and n != prev and n not in w.links.get(prev, ()):
             return None
         v = w.vertex.get(n)
-        if not w.may_visit(v) or not res.can_move(w.vertex.get(prev) if prev is not None else None, v, k + i):
+        if not res.can_move(w.vertex.get(prev) if prev is not None else None, v, k + i):
             return None
         prev = n
     goal = w.vertex.get(w.goal)

@@ -107,9 +107,7 @@ at(s,a,A,N,K) :- stagetime(s,K), cell(s,a,A,N,K), query(s,a).
 at(s,a,A,N,T) :- go(s,a,A,_,N,T).
 
 % no obstacles: cells are never created on blocked vertices (they have no dd facts).
-% Tunnels as constraints (tc): an old agent confined to its tunnel (intunnel/3) never visits a
-% vertex outside it (the paper's forbidden(A,X), stated by what is allowed: far fewer facts).
-:- oc(s,a,V,T,A,N), confined(s,A), not intunnel(s,A,V), at(s,a,A,N,T).
+% Tunnels (tg and tc alike): an old agent's cells are only inside its tunnel (its dd facts).
 
 % vertex conflicts: at most one agent on a vertex at a time (oc/6: the cells on each vertex)
 oc(s,a,V,T,A,N) :- cell(s,a,A,N,T), vx(N,V).

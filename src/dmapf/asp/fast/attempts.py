@@ -180,7 +180,6 @@ def prioritized_hint(
             sa.graph.links,
             sa.graph.vertex,
             sa.dgoal,
-            sa.graph.confined,
             previous_nodes(grid, sa, k, last_plan),
         )
         for sa in agents

@@ -88,10 +88,6 @@ def stage_facts(
         for n, v in g.vertex.items():
             if n[0] == "p":
                 yield Function("pathnode", [S, A, number(n[1]), number(vertex_id(grid, v))])
-        if g.confined is not None:
-            yield Function("confined", [S, A])
-            for v in g.confined:
-                yield Function("intunnel", [S, A, number(vertex_id(grid, v))])
         if sa.home_since is not None and sa.home_since < k:
             yield Function("home", [S, A, number(sa.home_since)])
 

@@ -1,8 +1,11 @@
 """Each agent's graph in a stage, and its breadth-first distances.
 
 An agent moves on its own graph: the grid without the obstacles present at the stage's time,
-its tunnel (``tunnels`` with ``tg``), or the line of its remaining path (``revise``), plus a
-node outside the grid while it waits to enter (``at_start: wait``). The distances from its
+its tunnel (``tunnels``), or the line of its remaining path (``revise``), plus a node outside
+the grid while it waits to enter (``at_start: wait``). TC and TG share the tunnel's graph here:
+they have the same plans, and cells outside the tunnel forbidden by constraints (the paper's TC)
+would only cost grounding; the paper encoding (:mod:`dmapf.asp.paper`) keeps its two
+formulations. The distances from its
 position and to its goal prune the cells the encoding grounds (``dd`` facts, see
 :mod:`dmapf.asp.fast.facts`); they are computed once per agent and stage, and the grid graphs
 and goal distances shared by many agents once per run.
@@ -14,7 +17,7 @@ from collections import deque
 from collections.abc import Iterable
 from dataclasses import dataclass, field
 
-from dmapf.methods.spec import MethodName, MethodSpec, TunnelImpl
+from dmapf.methods.spec import MethodName, MethodSpec
 from dmapf.model import Agent, AgentId, Grid, Traversal, Vertex
 from dmapf.search.prioritized import Node
 
@@ -37,7 +40,6 @@ class AgentGraph:
     goal: Node
     vertex: dict[Node, Vertex]
     links: Links
-    confined: frozenset[Vertex] | None = None  # tc: the tunnel; constraints forbid the other vertices
     restriction: str = ""  # what confines the agent, for messages
     along_path: bool = False  # Revise-and-Augment: the nodes are indices into its remaining path
     # on the grid: the key of the shared, symmetric graph whose links its own extend by the way
@@ -136,15 +138,8 @@ class Graphs:
     def _cells_graph(
         self, a: Agent, pos: Vertex | None, blocked: frozenset[Vertex], tunnel: frozenset[Vertex] | None
     ) -> AgentGraph:
-        """The grid's graph (or its tunnel's, with TG; with TC the tunnel is a constraint)."""
-        allowed: frozenset[Vertex] | None = None
-        confined: frozenset[Vertex] | None = None
-        if tunnel is not None:
-            if self.method.tunnels is TunnelImpl.TG:
-                allowed = tunnel
-            else:
-                confined = tunnel
-        cells = (allowed, blocked)
+        """The grid's graph, or its tunnel's (TC and TG alike: see the module's docs)."""
+        cells = (tunnel, blocked)
         vertex, shared = self._shared_graph(cells)  # never mutated
         links = dict(shared)  # a copy: the outside node is added below
         start = ("v", self.vid(a.start))
@@ -154,7 +149,7 @@ class Graphs:
         else:
             begin = ("v", self.vid(pos))
         inside = " inside its tunnel" if tunnel is not None else ""
-        return AgentGraph(begin, ("v", self.vid(a.goal)), vertex, links, confined, inside, cells=cells)
+        return AgentGraph(begin, ("v", self.vid(a.goal)), vertex, links, inside, cells=cells)
 
     def _grid_graph(self, cells: Iterable[Vertex]) -> tuple[dict[Node, Vertex], Links]:
         """The nodes of ``cells`` and the grid links between them."""
