@@ -10,15 +10,19 @@ so only it can prove that the horizon has no plan.
 
 from __future__ import annotations
 
+import logging
 import time
 from collections.abc import Callable
 from dataclasses import dataclass, field
 
+from dmapf.asp import limits as calibration
 from dmapf.asp.fast.graphs import OUT, Stage, StageAgent, vertex_id
 from dmapf.methods.tunnels import tunnel_vertices
 from dmapf.model import AgentId, AtGoal, Grid, Objective, Plan, Settings, Vertex
 from dmapf.search import lacam, prioritized
 from dmapf.search.prioritized import Node
+
+log = logging.getLogger(__name__)
 
 # The first delay bound tried at a horizon (makespan objective): most plans that exist at a
 # horizon have one in which every agent arrives at most this many steps after its distance.
@@ -42,6 +46,16 @@ HINT_REACH_DIVISOR = 4
 # pass of a couple of hundred agents on a 32x32 map), but at most this share of the time left.
 ANYTIME_EXPANSIONS_PER_AGENT = 20_000
 PLANNING_SHARE = 0.8
+# Otherwise the quick planners may cost this share of what they can save: the grounding of the
+# stage's full window at its lower bound (what the driver grounds when no quick plan reaches it;
+# estimated as asp.limits does, without its margin). Their work is counted, not timed, so that
+# a stage is planned the same way on any machine and load: A* expansions and PIBT moves per
+# second of that estimate, as measured on the development machine (about 400k expansions and
+# 200k moves a second). At least QUICK_FLOOR_SECONDS' worth: a small stage's plan costs little.
+QUICK_SHARE = 0.25
+EXPANSIONS_PER_SECOND = 400_000
+MOVES_PER_SECOND = 200_000
+QUICK_FLOOR_SECONDS = 0.05
 
 
 @dataclass
@@ -108,13 +122,43 @@ def hint_limit(k: int, lb: int, cap: int) -> int:
     return min(cap, lb + max(HINT_REACH, (lb - k) // HINT_REACH_DIVISOR))
 
 
-def planning_limits(deadline: float | None, agents: int) -> tuple[int, float | None]:
-    """The A* expansions and the deadline of a stage's prioritized plan, given the stage's deadline."""
-    if deadline is None:
-        return prioritized.EXPANSION_BUDGET, None
-    now = time.monotonic()
-    budget = max(prioritized.EXPANSION_BUDGET, ANYTIME_EXPANSIONS_PER_AGENT * agents)
-    return budget, now + PLANNING_SHARE * max(0.0, deadline - now)
+def grounding_seconds(units: int) -> float:
+    """The seconds a grounding of ``units`` takes on the development machine, idle (the
+    calibration of :mod:`dmapf.asp.limits` without its margin, its load factor or what a run
+    learns: the same for the same stage everywhere)."""
+    scale: float = (units / calibration.REFERENCE_UNITS) ** calibration.TIME_EXPONENT
+    return calibration.FIXED_SECONDS + calibration.REFERENCE_SECONDS * scale
+
+
+@dataclass(frozen=True)
+class QuickLimits:
+    """What a stage's quick planners may spend: A* expansions, PIBT moves (each LaCAM call), and
+    the time they must stop by (None: no deadline)."""
+
+    expansions: int
+    moves: int
+    deadline: float | None = None
+
+
+def planning_limits(deadline: float | None, agents: int, saves: float | None = None) -> QuickLimits:
+    """The quick planners' limits in a stage with ``deadline``, when the full window at the lower
+    bound would take about ``saves`` seconds to ground (None: no estimate, the default budgets).
+
+    When that grounding cannot finish before the deadline (``saves`` is None then), the quick
+    plan is likely the stage's answer: it gets a larger budget and a share of the time left.
+    Otherwise its work is a share (QUICK_SHARE) of what it may save, within the default budgets."""
+    if saves is None:
+        if deadline is None:
+            return QuickLimits(prioritized.EXPANSION_BUDGET, lacam.MOVE_BUDGET)
+        now = time.monotonic()
+        budget = max(prioritized.EXPANSION_BUDGET, ANYTIME_EXPANSIONS_PER_AGENT * agents)
+        return QuickLimits(budget, lacam.MOVE_BUDGET, now + PLANNING_SHARE * max(0.0, deadline - now))
+    seconds = max(QUICK_FLOOR_SECONDS, QUICK_SHARE * saves)
+    return QuickLimits(
+        min(prioritized.EXPANSION_BUDGET, int(EXPANSIONS_PER_SECOND * seconds)),
+        min(lacam.MOVE_BUDGET, int(MOVES_PER_SECOND * seconds)),
+        deadline,
+    )
 
 
 def attempts(
@@ -159,19 +203,21 @@ def prioritized_hint(
     limit: int,
     first: int,
     last_plan: Plan | None,
-    deadline: float | None = None,
+    limits: QuickLimits,
 ) -> Hint | None:
     """A quick plan's horizon (at most ``limit``), per-agent delays and spans, or None (none
-    found in the budget of :func:`planning_limits`, which also bounds the time it may take).
+    found within ``limits``, see :func:`planning_limits`).
 
     The prioritized plan (cooperative A*) first; while the best plan misses the lower bound
     ``lb``, PIBT with LaCAM's search (:mod:`dmapf.search.lacam`) looks for one that ends earlier,
-    with each of its two orders of priority, and the plan with the earliest last arrival is the
-    hint: the lower the hint, the fewer horizons the driver must decide on full windows. Only
-    for the makespan objective: the other costs need every plan of a horizon."""
+    and, if it found one, with its other order of priority too (a search that found nothing in
+    its budget rarely does with the other order: both are PIBT's steps); the plan with the
+    earliest last arrival is the hint: the lower the hint, the fewer horizons the driver must
+    decide on full windows. Only for the makespan objective: the other costs need every plan
+    of a horizon."""
     if settings.objective is not Objective.MAKESPAN:
         return None
-    budget, plan_deadline = planning_limits(deadline, len(agents))
+    started = time.perf_counter()
     walkers = [
         prioritized.Walker(
             sa.agent.id,
@@ -186,12 +232,22 @@ def prioritized_hint(
     ]
     stay, following = settings.at_goal is AtGoal.STAY, settings.following_conflicts
     paths = prioritized.plan(
-        walkers, k, limit, stay=stay, following=following, target=lb, budget=budget, deadline=plan_deadline
+        walkers,
+        k,
+        limit,
+        stay=stay,
+        following=following,
+        target=lb,
+        budget=limits.expansions,
+        deadline=limits.deadline,
     )
     horizon = None if paths is None else max(k + len(p) - 1 for p in paths.values())
+    found = [horizon]
     for latest in (False, True):  # PIBT's two orders of priority, as long as the bound is missed
         if horizon is not None and horizon <= lb:
             break
+        if latest and found[-1] is None:
+            break  # the first order found nothing in its budget
         # bounded by the same limit, not by the best horizon so far: its search finds a plan
         # first and then shorter ones, and under a tight bound it rarely finds the first
         other = lacam.plan(
@@ -201,12 +257,25 @@ def prioritized_hint(
             stay=stay,
             following=following,
             target=lb,
+            budget=limits.moves,
             latest=latest,
-            deadline=plan_deadline,
+            deadline=limits.deadline,
         )
         end = None if other is None else max(k + len(p) - 1 for p in other.values())
+        found.append(end)
         if end is not None and (horizon is None or end < horizon):
             paths, horizon = other, end
+    log.debug(
+        "quick plans at %d (lower bound %d, limit %d): prioritized, LaCAM, LaCAM latest end at %s, "
+        "%.3f s (budgets %d expansions, %d moves)",
+        k,
+        lb,
+        limit,
+        found,
+        time.perf_counter() - started,
+        limits.expansions,
+        limits.moves,
+    )
     if paths is None or horizon is None:
         return None
     delays = {}

@@ -148,8 +148,9 @@ class FastSession:
         ctlx.ground(ctl, [("stage", [clingo.Number(s)])], stats)
         first = policy.first_delay(self.settings, self.max_horizon)
         limit = policy.hint_limit(k, lb, cap)
+        quick = policy.planning_limits(deadline, len(agents), self._full_window_seconds(stage, lb, deadline))
         hint = policy.prioritized_hint(
-            self.grid, self.settings, k, agents, lb, limit, first, self._last_plan, deadline
+            self.grid, self.settings, k, agents, lb, limit, first, self._last_plan, quick
         )
         plans: dict[int, Plan] = {}
         if hint is not None:  # a valid plan already, kept in case a limit comes before a better one
@@ -260,6 +261,16 @@ class FastSession:
                 search.cap = cap  # never expected: the hint's window holds a plan
                 self.hint_misses += 1
         return proven, refused
+
+    def _full_window_seconds(self, stage: Stage, lb: int, deadline: float | None) -> float | None:
+        """About how long grounding the full window at the lower bound takes (what a quick plan
+        at the bound saves), or None if that grounding could not start before ``deadline``."""
+        min_dist = min(sa.dgoal[sa.graph.begin] for sa in stage.agents.values())
+        full = lb - stage.time - min_dist
+        units = facts.window_size(stage, Attempt({i: full for i in stage.agents}), lb)
+        if self.budget.refusal(units, deadline):
+            return None
+        return policy.grounding_seconds(units)
 
     def _corridors(self) -> dict[AgentId, frozenset[Vertex]]:
         """After a change: the old agents' corridors (see attempts.corridors); none at stage 0."""
