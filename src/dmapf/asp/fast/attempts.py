@@ -33,6 +33,12 @@ DELAY_STEPS = (1, 2)
 # Width of the corridor around old agents' previous paths tried first after a change: they
 # usually keep to their old plans, give or take a side step.
 NARROW = 2
+# A window that cuts little is not worth its grounding: when an attempt's window has more than
+# this share of the full window's units, the full window (which can also prove) is grounded
+# instead. Grounding grows as the units to the power 1.75 (asp.limits), so such an attempt costs
+# a third of the full one or more, and it usually fails when the narrower ones before it did
+# (g2-instance4's join with TC_W0: 54k and 74k units unsat before the full 88k).
+WORTH_SHARE = 0.5
 # The hint's window: each agent on its prioritized path's nodes, at most this many steps before
 # or after that plan's visits (0 for an old agent that keeps its previous plan): room for clingo
 # to find a plan of its own while the prioritized plan is surely inside.
@@ -192,6 +198,18 @@ def attempts(
         widest = DELAY_STEPS[-1] * first
         tries.append(Attempt({i: min(full, max(widest, d)) for i, d in hint.delays.items()}))
     return [*tries, last]
+
+
+def worth_grounding(tries: list[Attempt], sizes: list[int], full_fits: bool) -> list[tuple[Attempt, int]]:
+    """The attempts of a horizon (``tries``, the last cutting nothing; ``sizes``: their units) to
+    ground, in order: all of them when the full window does not fit the budget (the narrower ones
+    may still find a plan); otherwise the full window, the hint's spans (a plan is surely inside)
+    and the windows of at most WORTH_SHARE of its size."""
+    if not full_fits:
+        return list(zip(tries, sizes, strict=True))
+    limit = WORTH_SHARE * sizes[-1]
+    kept = [(a, u) for a, u in zip(tries[:-1], sizes[:-1], strict=True) if a.spans or u <= limit]
+    return [*kept, (tries[-1], sizes[-1])]
 
 
 def prioritized_hint(

@@ -232,10 +232,12 @@ class FastSession:
             full = h - k - min_dist  # a delay bound this large cuts nothing
             status = Status.UNSAT
             refusal = ""
-            for attempt in policy.attempts(h, full, stage, first, hint, self._corridors):
+            tries = policy.attempts(h, full, stage, first, hint, self._corridors)
+            sizes = [facts.window_size(stage, attempt, h) for attempt in tries]
+            fits = not self.budget.refusal(sizes[-1], deadline)
+            for attempt, units in policy.worth_grounding(tries, sizes, fits):
                 if ctlx.expired(deadline):
                     return proven, f"stopped at horizon {h}: the deadline passed"
-                units = facts.window_size(stage, attempt, h)
                 refusal = self.budget.refusal(units, deadline) or ""
                 if refusal:  # the attempts after it are larger still
                     break
