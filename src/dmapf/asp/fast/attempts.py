@@ -58,7 +58,7 @@ PLANNING_SHARE = 0.8
 # a stage is planned the same way on any machine and load: A* expansions and PIBT moves per
 # second of that estimate, as measured on the development machine (about 400k expansions and
 # 200k moves a second). At least QUICK_FLOOR_SECONDS' worth: a small stage's plan costs little.
-QUICK_SHARE = 0.25
+QUICK_SHARE = 0.2
 EXPANSIONS_PER_SECOND = 400_000
 MOVES_PER_SECOND = 200_000
 QUICK_FLOOR_SECONDS = 0.05
