@@ -66,17 +66,18 @@ def test_tc_and_tg_plan_the_same_makespans(width: int) -> None:
 
 
 def test_the_quick_planners_work_is_a_share_of_what_they_save() -> None:
-    small, large = policy.planning_limits(None, 40, 0.5), policy.planning_limits(None, 40, 2.0)
+    small, large = policy.planning_limits(None, 40, 0.8), policy.planning_limits(None, 40, 1.0)
     assert small.expansions < large.expansions and small.moves < large.moves
-    assert small.expansions == int(policy.EXPANSIONS_PER_SECOND * policy.QUICK_SHARE * 0.5)
-    assert small.moves == int(policy.MOVES_PER_SECOND * policy.QUICK_SHARE * 0.5)
-    # a tiny stage still gets the floor; a huge one no more than the planners' own budgets
+    assert small.expansions == int(policy.EXPANSIONS_PER_SECOND * policy.ASTAR_SHARE * 0.8)
+    assert small.moves == int(policy.MOVES_PER_SECOND * policy.LACAM_SHARE * 0.8)
+    # a tiny stage still gets the floors; a huge one no more than the planners' own budgets
     tiny = policy.planning_limits(None, 2, 0.0)
-    assert tiny.expansions == int(policy.EXPANSIONS_PER_SECOND * policy.QUICK_FLOOR_SECONDS)
+    assert tiny.expansions == int(policy.EXPANSIONS_PER_SECOND * policy.ASTAR_FLOOR_SECONDS)
+    assert tiny.moves == int(policy.MOVES_PER_SECOND * policy.LACAM_FLOOR_SECONDS)
     huge = policy.planning_limits(None, 300, 1000.0)
     assert huge == QuickLimits(prioritized.EXPANSION_BUDGET, lacam.MOVE_BUDGET)
     # the same estimate gives the same budgets whatever the deadline: counted work, not time
-    assert policy.planning_limits(time.monotonic() + 50, 40, 0.5).expansions == small.expansions
+    assert policy.planning_limits(time.monotonic() + 50, 40, 0.8).expansions == small.expansions
 
 
 def test_a_quick_plan_that_is_likely_the_answer_gets_the_anytime_budget() -> None:

@@ -52,16 +52,20 @@ HINT_REACH_DIVISOR = 4
 # pass of a couple of hundred agents on a 32x32 map), but at most this share of the time left.
 ANYTIME_EXPANSIONS_PER_AGENT = 20_000
 PLANNING_SHARE = 0.8
-# Otherwise the quick planners may cost this share of what they can save: the grounding of the
-# stage's full window at its lower bound (what the driver grounds when no quick plan reaches it;
-# estimated as asp.limits does, without its margin). Their work is counted, not timed, so that
-# a stage is planned the same way on any machine and load: A* expansions and PIBT moves per
-# second of that estimate, as measured on the development machine (about 400k expansions and
-# 200k moves a second). At least QUICK_FLOOR_SECONDS' worth: a small stage's plan costs little.
-QUICK_SHARE = 0.2
+# Otherwise each quick planner may cost a share of what it can save: the grounding of the
+# stage's full window at its lower bound (what the driver grounds when no quick plan reaches it,
+# after narrower windows, and then solves; estimated as asp.limits does, without its margin),
+# and at least a floor. Their work is counted, not timed, so that a stage is planned the same
+# way on any machine and load: A* expansions and PIBT moves per second of that estimate, as
+# measured on the development machine (about 400k expansions and 200k moves a second).
+# Cooperative A* gets a whole share and a floor of half a second: it gives most hints, and finds
+# them early (up to 0.4 s on experiment 1's stages) where it finds them at all. PIBT/LaCAM a
+# quarter: on these stages it rarely finds a plan where A* found none, and it uses its whole
+# budget when it finds none (3 s of room-i1-input5's 5.6 s with TG_W0).
 EXPANSIONS_PER_SECOND = 400_000
 MOVES_PER_SECOND = 200_000
-QUICK_FLOOR_SECONDS = 0.05
+ASTAR_SHARE, ASTAR_FLOOR_SECONDS = 1.0, 0.5
+LACAM_SHARE, LACAM_FLOOR_SECONDS = 0.25, 0.05
 
 
 @dataclass
@@ -152,18 +156,18 @@ def planning_limits(deadline: float | None, agents: int, saves: float | None = N
 
     When that grounding cannot finish before the deadline (``saves`` is None then), the quick
     plan is likely the stage's answer: it gets a larger budget and a share of the time left.
-    Otherwise its work is a share (QUICK_SHARE) of what it may save, within the default budgets."""
+    Otherwise each planner's work is a share of what it may save (ASTAR_SHARE, LACAM_SHARE), at
+    least a floor, within the default budgets."""
     if saves is None:
         if deadline is None:
             return QuickLimits(prioritized.EXPANSION_BUDGET, lacam.MOVE_BUDGET)
         now = time.monotonic()
         budget = max(prioritized.EXPANSION_BUDGET, ANYTIME_EXPANSIONS_PER_AGENT * agents)
         return QuickLimits(budget, lacam.MOVE_BUDGET, now + PLANNING_SHARE * max(0.0, deadline - now))
-    seconds = max(QUICK_FLOOR_SECONDS, QUICK_SHARE * saves)
+    astar = EXPANSIONS_PER_SECOND * max(ASTAR_FLOOR_SECONDS, ASTAR_SHARE * saves)
+    pibt = MOVES_PER_SECOND * max(LACAM_FLOOR_SECONDS, LACAM_SHARE * saves)
     return QuickLimits(
-        min(prioritized.EXPANSION_BUDGET, int(EXPANSIONS_PER_SECOND * seconds)),
-        min(lacam.MOVE_BUDGET, int(MOVES_PER_SECOND * seconds)),
-        deadline,
+        min(prioritized.EXPANSION_BUDGET, int(astar)), min(lacam.MOVE_BUDGET, int(pibt)), deadline
     )
 
 
