@@ -99,11 +99,23 @@ def test_grounding_estimates_grow_faster_than_the_units() -> None:
 def test_windows_nearly_as_large_as_the_full_one_are_skipped_when_it_fits() -> None:
     narrow, wide, full = Attempt({1: 2}), Attempt({1: 4}), Attempt({1: 9})
     spans = Attempt({1: 2}, spans={1: [(("v", 0), 0, 3)]})
-    tries, sizes = [spans, narrow, wide, full], [900, 400, 700, 1000]
-    kept = policy.worth_grounding(tries, sizes, full_fits=True)
+    sizes = {id(spans): 900, id(narrow): 400, id(wide): 700, id(full): 1000}
+    sized: list[Attempt] = []
+
+    def size(a: Attempt) -> int:
+        sized.append(a)
+        return sizes[id(a)]
+
+    tries = [spans, narrow, wide, full]
+    kept = list(policy.worth_grounding(tries, size, lambda units: True))
     assert kept == [(spans, 900), (narrow, 400), (full, 1000)]  # the hint's spans hold a plan: kept
     # when the full window cannot be grounded in the time or memory left, every window may help
-    assert policy.worth_grounding(tries, sizes, full_fits=False) == list(zip(tries, sizes, strict=True))
+    everything = list(policy.worth_grounding(tries, size, lambda units: False))
+    assert everything == [(spans, 900), (narrow, 400), (wide, 700), (full, 1000)]
+    # at the hint's horizon nothing can be skipped: the full window is sized only when reached
+    sized.clear()
+    ladder = policy.worth_grounding([spans, full], size, lambda units: True)
+    assert next(ladder) == (spans, 900) and sized == [spans]
 
 
 def test_a_stage_decides_the_same_horizon_without_the_skipped_windows(

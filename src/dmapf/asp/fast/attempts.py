@@ -12,7 +12,7 @@ from __future__ import annotations
 
 import logging
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Iterator
 from dataclasses import dataclass, field
 
 from dmapf.asp import limits as calibration
@@ -204,16 +204,24 @@ def attempts(
     return [*tries, last]
 
 
-def worth_grounding(tries: list[Attempt], sizes: list[int], full_fits: bool) -> list[tuple[Attempt, int]]:
-    """The attempts of a horizon (``tries``, the last cutting nothing; ``sizes``: their units) to
-    ground, in order: all of them when the full window does not fit the budget (the narrower ones
-    may still find a plan); otherwise the full window, the hint's spans (a plan is surely inside)
-    and the windows of at most WORTH_SHARE of its size."""
-    if not full_fits:
-        return list(zip(tries, sizes, strict=True))
-    limit = WORTH_SHARE * sizes[-1]
-    kept = [(a, u) for a, u in zip(tries[:-1], sizes[:-1], strict=True) if a.spans or u <= limit]
-    return [*kept, (tries[-1], sizes[-1])]
+def worth_grounding(
+    tries: list[Attempt], size: Callable[[Attempt], int], fits: Callable[[int], bool]
+) -> Iterator[tuple[Attempt, int]]:
+    """The attempts of a horizon (``tries``, the last cutting nothing) to ground, in order, with
+    their ``size`` in units (computed as they are reached): all of them when the full window does
+    not ``fit`` the budget (the narrower ones may still find a plan); otherwise the full window,
+    the hint's spans (a plan is surely inside) and the windows of at most WORTH_SHARE of its
+    size."""
+    if all(a.spans for a in tries[:-1]):  # nothing to skip: no need to size the full window yet
+        yield from ((a, size(a)) for a in tries)
+        return
+    full = size(tries[-1])
+    keep_all = not fits(full)
+    for a in tries[:-1]:
+        units = size(a)
+        if keep_all or a.spans or units <= WORTH_SHARE * full:
+            yield a, units
+    yield tries[-1], full
 
 
 def prioritized_hint(

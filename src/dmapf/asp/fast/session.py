@@ -233,9 +233,11 @@ class FastSession:
             status = Status.UNSAT
             refusal = ""
             tries = policy.attempts(h, full, stage, first, hint, self._corridors)
-            sizes = [facts.window_size(stage, attempt, h) for attempt in tries]
-            fits = not self.budget.refusal(sizes[-1], deadline)
-            for attempt, units in policy.worth_grounding(tries, sizes, fits):
+            for attempt, units in policy.worth_grounding(
+                tries,
+                lambda attempt: facts.window_size(stage, attempt, h),
+                lambda units: not self.budget.refusal(units, deadline),
+            ):
                 if ctlx.expired(deadline):
                     return proven, f"stopped at horizon {h}: the deadline passed"
                 refusal = self.budget.refusal(units, deadline) or ""
