@@ -66,10 +66,10 @@ def prioritized_hint(
     limit: int,
     first: int,
     last_plan: Plan | None,
-    deadline: float | None = None,
+    limits: policy.QuickLimits,
 ) -> policy.Hint | None:
     started = time.perf_counter()
-    out = _prioritized_hint(grid, settings, k, agents, lb, limit, first, last_plan, deadline)
+    out = _prioritized_hint(grid, settings, k, agents, lb, limit, first, last_plan, limits)
     horizon = None if out is None else out.horizon
     print(f"  time {k}: lower bound {lb}, prioritized plan {horizon} ({time.perf_counter() - started:.2f} s)")
     return out
