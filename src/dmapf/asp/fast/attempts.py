@@ -60,8 +60,10 @@ PLANNING_SHARE = 0.8
 # measured on the development machine (about 400k expansions and 200k moves a second).
 # Cooperative A* gets a whole share and a floor of half a second: it gives most hints, and finds
 # them early (up to 0.4 s on experiment 1's stages) where it finds them at all. PIBT/LaCAM a
-# quarter: on these stages it rarely finds a plan where A* found none, and it uses its whole
-# budget when it finds none (3 s of room-i1-input5's 5.6 s with TG_W0).
+# quarter: on the D-MAPF stages of experiments 1 and 2 it rarely finds a plan where A* found
+# none, and it uses its whole budget when it finds none (3 s of room-i1-input5's 5.6 s with
+# TG_W0); the large MAPF stages it was made for have full windows of millions of units, so it
+# keeps its whole budget there.
 EXPANSIONS_PER_SECOND = 400_000
 MOVES_PER_SECOND = 200_000
 ASTAR_SHARE, ASTAR_FLOOR_SECONDS = 1.0, 0.5
@@ -240,8 +242,9 @@ def prioritized_hint(
 
     The prioritized plan (cooperative A*) first; while the best plan misses the lower bound
     ``lb``, PIBT with LaCAM's search (:mod:`dmapf.search.lacam`) looks for one that ends earlier,
-    and, if it found one, with its other order of priority too (a search that found nothing in
-    its budget rarely does with the other order: both are PIBT's steps); the plan with the
+    and, if it found one, with its other order of priority too (where the first order found
+    nothing in its budget, the second mostly finds nothing in its own either; of the stages
+    measured only g2-instance3's join had a plan from it, and grounds its window instead); the plan with the
     earliest last arrival is the hint: the lower the hint, the fewer horizons the driver must
     decide on full windows. Only for the makespan objective: the other costs need every plan
     of a horizon."""
