@@ -22,6 +22,7 @@ from dmapf.errors import SolverError
 from dmapf.limits import MIB, resident_memory
 from dmapf.methods.spec import Changes
 from dmapf.model import AgentId, AtGoal, AtStart, Objective, Plan, Vertex
+from dmapf.search import departures
 from dmapf.status import Status
 
 log = logging.getLogger(__name__)
@@ -189,6 +190,10 @@ class FastSession:
             stats.total_s = time.perf_counter() - started
         elif self._before is not None:
             changes_optimal = False  # the makespan itself was not proven: no changes were minimised
+        movers = {
+            i: departures.Mover(sa.agent.goal, sa.graph.vertex.values()) for i, sa in stage.agents.items()
+        }
+        plan = departures.depart_late(self.grid, plan, k, movers, self.settings, self._last_plan)  # tie-break
         self._last_plan = plan
         msg = ""
         if self.settings.objective is not Objective.MAKESPAN and (limit_reason or ctlx.expired(deadline)):
