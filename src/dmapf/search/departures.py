@@ -7,13 +7,13 @@ the first steps it occupies cells it does not need yet: often the free cells nex
 area, where new agents join and other agents pass.
 
 :func:`depart_late` re-plans each agent whose plan is new in the stage, alone, against the
-others' plans as they are: it arrives at its goal at the same time as before (and does the same
-after it), makes no more moves than before, and makes each move as late as it can: it waits
-whenever waiting still lets it arrive on time, so it leaves its start as late as possible. Every
-agent's arrival is unchanged, so are the makespan and the soc, and the sop never grows: the
-post-pass is cost-neutral for every objective (for ``sop`` a plan proven optimal keeps its value;
-one that was not may only improve). It is deterministic: agents in order of id, passes until no
-agent changes (at most MAX_PASSES).
+others' plans as they are: it is on its goal at the time it arrived there before (and does the
+same after it), makes no more moves than before, and makes each move as late as it can: it
+waits whenever waiting still lets it be there in time, so it leaves its start as late as
+possible. No agent arrives later and none makes more moves, so no cost grows: the makespan, the
+soc and the sop of a plan proven optimal keep their values (a lower one would contradict the
+proof); where the objective is the makespan, the soc and sop reported may only go down. It is
+deterministic: agents in order of id, passes until no agent changes (at most MAX_PASSES).
 
 The search is on bit sets of cells, one per time: which cells still lead to the goal in time,
 from the arrival backwards (ignoring swaps, which the forward pass checks move by move); if the
@@ -138,9 +138,10 @@ def _lazy(
     following: bool,
 ) -> Traversal | None:
     """Traversal ``r`` re-planned to move as late as it can (see the module): from its vertex at
-    max(k, its start) to ``goal``, arriving (for the last time) exactly when it did, on the cells of
-    ``allowed``, with no more moves and no conflict with ``occ``. None when the forward pass is
-    stuck on a swap or needs more moves; ``r`` itself when it has no time to spare."""
+    max(k, its start) to ``goal``, there by the time it arrived before (vanish: exactly then, not
+    before), on the cells of ``allowed``, with no more moves and no conflict with ``occ``. None
+    when the forward pass is stuck on a swap or needs more moves; ``r`` itself when it has no time
+    to spare."""
     t0 = max(k, r.start_time)
     arrive = reach(r, goal)
     if arrive is None or arrive <= t0:
@@ -150,13 +151,13 @@ def _lazy(
     span = arrive - t0
     if span <= manhattan(p0, goal):
         return r  # it must move at every step: it cannot leave later
-    # ok[i]: the cells from which the goal is reached exactly at the arrival, at time t0 + i
+    # ok[i]: the cells at time t0 + i from which the goal is reached by the arrival time
     g = cells.bit(goal)
     ok = [0] * (span + 1)
     ok[span] = g
     for i in range(span - 1, -1, -1):
         here = allowed & ~occ.taken(t0 + i) & cells.around(ok[i + 1])
-        if i == span - 1 or not stay:  # on the goal before: the arrival would be earlier (or gone)
+        if not stay:  # on its goal before, it would vanish earlier
             here &= ~g
         ok[i] = here
     if not ok[0] & cells.bit(p0):
