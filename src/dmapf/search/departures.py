@@ -23,7 +23,7 @@ moves its waits to the front, as far as the others allow (:func:`_latest`).
 
 from __future__ import annotations
 
-from collections.abc import Collection, Iterable, Mapping
+from collections.abc import Callable, Collection, Iterable, Mapping
 from dataclasses import dataclass
 
 from dmapf.costs import reach
@@ -108,10 +108,9 @@ class _Cells:
         return 1 << (y * self.width + x) if 0 <= x < self.width and 0 <= y < self.height else 0
 
     def of(self, cells: Iterable[Vertex]) -> int:
-        out = 0
-        for v in cells:
-            out |= self.bit(v)
-        return out
+        """The bit set of ``cells`` (all on the grid)."""
+        w = self.width
+        return sum({1 << (y * w + x) for x, y in cells})
 
     def around(self, s: int) -> int:
         """The cells of ``s`` and their four neighbours."""
@@ -130,7 +129,7 @@ def _moves(path: Iterable[Vertex]) -> int:
 def _lazy(
     r: Traversal,
     goal: Vertex,
-    allowed: int,
+    allowed: Callable[[], int],
     k: int,
     occ: _Occupancy,
     cells: _Cells,
@@ -139,7 +138,7 @@ def _lazy(
 ) -> Traversal | None:
     """Traversal ``r`` re-planned to move as late as it can (see the module): from its vertex at
     max(k, its start) to ``goal``, there by the time it arrived before (vanish: exactly then, not
-    before), on the cells of ``allowed``, with no more moves and no conflict with ``occ``. None
+    before), on the cells of ``allowed()``, with no more moves and no conflict with ``occ``. None
     when the forward pass is stuck on a swap or needs more moves; ``r`` itself when it has no time
     to spare."""
     t0 = max(k, r.start_time)
@@ -155,8 +154,9 @@ def _lazy(
     g = cells.bit(goal)
     ok = [0] * (span + 1)
     ok[span] = g
+    mine = allowed()
     for i in range(span - 1, -1, -1):
-        here = allowed & ~occ.taken(t0 + i) & cells.around(ok[i + 1])
+        here = mine & ~occ.taken(t0 + i) & cells.around(ok[i + 1])
         if not stay:  # on its goal before, it would vanish earlier
             here &= ~g
         ok[i] = here
@@ -255,14 +255,23 @@ def retimed(
         return plan
     byid = dict(plan.by_agent)
     cells = _Cells(grid)
-    allowed = {a: cells.of(agents[a].cells) for a in order}
+    masks: dict[AgentId, int] = {}
+
+    def allowed(a: AgentId) -> Callable[[], int]:
+        def mask() -> int:  # only for agents with time to spare, once
+            if a not in masks:
+                masks[a] = cells.of(agents[a].cells)
+            return masks[a]
+
+        return mask
+
     occ = _Occupancy((byid[a] for a in agents if a in byid), k, plan.horizon, stay, grid.width)
     for _ in range(MAX_PASSES):
         moved = False
         for a in order:
             r, goal = byid[a], agents[a].goal
             occ.remove(r)
-            new = _lazy(r, goal, allowed[a], k, occ, cells, stay, following) or _latest(
+            new = _lazy(r, goal, allowed(a), k, occ, cells, stay, following) or _latest(
                 r, goal, k, occ, following
             )
             occ.add(new)
