@@ -43,7 +43,7 @@ from dmapf.asp import control as ctlx
 from dmapf.asp.fast import program
 from dmapf.asp.fast.attempts import Attempt, previous_nodes
 from dmapf.asp.fast.facts import number
-from dmapf.asp.fast.graphs import Stage, vertex_id
+from dmapf.asp.fast.graphs import Stage, vertex_id, within
 from dmapf.asp.fast.models import Positions, decode, merge
 from dmapf.asp.session import SolveStats
 from dmapf.costs import plan_costs
@@ -265,16 +265,15 @@ def kept_plan(
     def walkers(free: Collection[AgentId]) -> list[prioritized.Walker]:
         out = []
         for i, sa in stage.agents.items():
-            g = sa.graph
-            confined, preferred = g.confined, None
+            preferred = None
             if i in old:
                 preferred = previous_nodes(grid, sa, k, before.plan)
-                if i not in free:
-                    path = frozenset(before.plan.by_agent[i].path)
-                    confined = path if confined is None else confined & path
-            out.append(
-                prioritized.Walker(i, g.begin, g.goal, g.links, g.vertex, sa.dgoal, confined, preferred)
-            )
+                if i not in free:  # confined to its old path's cells: retimed at most
+                    narrow = within(sa, frozenset(before.plan.by_agent[i].path).__contains__)
+                    if narrow.graph.begin in narrow.dgoal:  # else its path must change anyway
+                        sa = narrow
+            g = sa.graph
+            out.append(prioritized.Walker(i, g.begin, g.goal, g.links, g.vertex, sa.dgoal, preferred))
         return out
 
     def attempt(ws: list[prioritized.Walker], budget: int = KEPT_EXPANSIONS) -> Positions | None:

@@ -14,7 +14,7 @@ and goal distances shared by many agents once per run.
 from __future__ import annotations
 
 from collections import deque
-from collections.abc import Iterable
+from collections.abc import Callable, Iterable
 from dataclasses import dataclass, field
 
 from dmapf.methods.spec import MethodName, MethodSpec
@@ -168,6 +168,20 @@ class Graphs:
             within = self.grid.cells() if allowed is None else allowed
             graph = self._graph_cache[cells] = self._grid_graph(v for v in within if v not in blocked)
         return graph
+
+
+def within(sa: StageAgent, allowed: Callable[[Vertex], bool]) -> StageAgent:
+    """``sa`` on the part of its graph whose vertices are ``allowed`` (the node outside the grid
+    stays), its distances recomputed: a narrower graph for a quick planner's try."""
+    g = sa.graph
+    vertex = {n: v for n, v in g.vertex.items() if allowed(v)}
+
+    def kept(n: Node) -> bool:
+        return n in vertex or n not in g.vertex  # a vertex allowed, or the node outside
+
+    links = {n: [m for m in outs if kept(m)] for n, outs in g.links.items() if kept(n)}
+    graph = AgentGraph(g.begin, g.goal, vertex, links, g.restriction, g.along_path)
+    return StageAgent(sa.agent, graph, graph.bfs(g.begin), graph.bfs(g.goal, reverse=True), sa.home_since)
 
 
 def _path_graph(path: tuple[Vertex, ...], pos: Vertex | None, blocked: frozenset[Vertex]) -> AgentGraph:

@@ -13,6 +13,7 @@ import dmapf.asp.fast.attempts as policy
 import dmapf.asp.fast.changes as changes
 import dmapf.asp.fast.facts as facts
 import dmapf.asp.fast.program as program
+from dmapf.asp.fast import entries
 from dmapf.asp.fast.attempts import Attempt, Hint, HorizonSearch
 from dmapf.asp.fast.graphs import Graphs, Stage, StageAgent, home_since, lower_bound
 from dmapf.asp.fast.models import decode, hint_positions, merge
@@ -191,8 +192,25 @@ class FastSession:
             stats.total_s = time.perf_counter() - started
         elif self._before is not None:
             changes_optimal = False  # the makespan itself was not proven: no changes were minimised
+        moving = stage  # the graphs the late departures keep to
+        if optimal and self._before is None and self.instance.entries:
+            # the entries kept free at the same makespan, if the quick planners find such a plan
+            kept = entries.keep_entries_free(
+                self.grid,
+                self.settings,
+                stage,
+                self.instance.entries,
+                prefix,
+                plan,
+                makespan,
+                self._last_plan,
+                quick,
+            )
+            if kept is not None:
+                plan, moving = kept
+                stats.total_s = time.perf_counter() - started
         movers = {
-            i: departures.Mover(sa.agent.goal, sa.graph.vertex.values()) for i, sa in stage.agents.items()
+            i: departures.Mover(sa.agent.goal, sa.graph.vertex.values()) for i, sa in moving.agents.items()
         }
         plan = departures.depart_late(self.grid, plan, k, movers, self.settings, self._last_plan)  # tie-break
         self._last_plan = plan
