@@ -90,3 +90,17 @@ def test_the_authors_groups_name_their_joining_cells_as_entries() -> None:
     assert joins and all(c.instance.entries == joins for c in converted)
     starts = {a.start for c in converted for a in c.instance.agents}
     assert not joins & starts  # the README: no joining start is a base agent's start
+
+
+def test_when_the_quick_planners_find_no_such_plan_clingo_looks_on_the_full_window(
+    monkeypatch: pytest.MonkeyPatch,
+) -> None:
+    from dmapf.asp.fast import entries
+
+    monkeypatch.setattr(entries, "keep_entries_free", lambda *args, **kwargs: None)
+    inst = Instance(GRID, AGENTS, (JOIN,), entries=frozenset({(1, 2)}))
+    result = run(inst)
+    assert result.status is Status.OK and result.plan is not None
+    assert validate(inst, result.plan).ok
+    assert _on(result.stage_plans[0], (1, 2), 0) == set()
+    assert result.stages[0].solve_calls == 2  # the search's attempt, then the one without entries

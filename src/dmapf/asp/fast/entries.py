@@ -4,19 +4,24 @@ An instance may name its ``entries``: the cells where agents enter the environme
 doors). Nothing forbids other agents to stand on them, but an agent that does when a new one
 enters there makes the join impossible (it is refused, semantics section 9). So when the plan a
 stage found puts an agent on an entry that is not its own (its start, its goal, or where it
-stands at the stage's time), the stage looks for a plan of the same makespan without that: the
-quick planners of :mod:`dmapf.asp.fast.attempts` on each agent's graph without the others'
-entries, bounded by the stage's own time. If they find one, it is as optimal as the first
-(its makespan is the one proven least) and replaces it; if not, the first plan stays.
+stands at the stage's time), the stage looks for a plan of the same makespan without that: first
+the quick planners of :mod:`dmapf.asp.fast.attempts` on each agent's graph without the others'
+entries, within the stage's planning budget; then, if they find none, one clingo attempt on the
+horizon's full window with the others' entries forbidden (:func:`banned_facts`,
+:func:`forbid_program`), if its grounding fits the budget. A plan found is as optimal as the
+first (its makespan is the one proven least) and replaces it; if none, the first plan stays.
 """
 
 from __future__ import annotations
 
 from collections.abc import Iterable
 
+import clingo
+
 from dmapf.asp.fast import attempts as policy
-from dmapf.asp.fast.graphs import Stage, StageAgent, within
+from dmapf.asp.fast.graphs import Stage, StageAgent, vertex_id, within
 from dmapf.asp.fast.models import hint_positions, merge
+from dmapf.asp.fast.program import renamed
 from dmapf.model import Grid, Plan, Settings, Vertex
 
 
@@ -47,6 +52,29 @@ def without_entries(sa: StageAgent, entries: frozenset[Vertex]) -> StageAgent:
     return within(sa, lambda v: v not in banned)
 
 
+def narrowed(stage: Stage, entries: frozenset[Vertex]) -> Stage:
+    """``stage`` with every agent on its graph without the others' entries."""
+    return Stage(stage.index, stage.time, {i: without_entries(sa, entries) for i, sa in stage.agents.items()})
+
+
+def banned_facts(grid: Grid, stage: Stage, attempt: int, entries: frozenset[Vertex]) -> list[clingo.Symbol]:
+    """``banned(s,a,A,V)``: in attempt ``a`` of stage ``s``, agent ``A`` may not be on vertex ``V``
+    (an entry not its own) after the stage's time."""
+    s, a = clingo.Number(stage.index), clingo.Number(attempt)
+    return [
+        clingo.Function("banned", [s, a, clingo.Number(i), clingo.Number(vertex_id(grid, v))])
+        for i, sa in stage.agents.items()
+        for v in sorted(entries - own_cells(sa))
+    ]
+
+
+def forbid_program(attempt: int) -> str:
+    """The constraint of attempt ``attempt``: no agent on a banned vertex after the stage's time
+    (it reads the attempt's own copy of ``at``, see :mod:`dmapf.asp.fast.program`)."""
+    at = renamed("at", attempt)
+    return f":- {at}(s,a,A,N,T), vx(N,V), banned(s,a,A,V), stagetime(s,K), T > K.\n"
+
+
 def keep_entries_free(
     grid: Grid,
     settings: Settings,
@@ -64,12 +92,12 @@ def keep_entries_free(
     k = stage.time
     if not entries or not on_others_entries(plan, k, entries, stage.agents.values()):
         return None
-    agents = [without_entries(sa, entries) for sa in stage.agents.values()]
+    kept = narrowed(stage, entries)
+    agents = list(kept.agents.values())
     if any(sa.graph.begin not in sa.dgoal for sa in agents):
         return None  # an agent cannot reach its goal without crossing an entry
     first = policy.first_delay(settings, makespan)
     hint = policy.prioritized_hint(grid, settings, k, agents, makespan, makespan, first, last_plan, limits)
     if hint is None or hint.horizon > makespan:
         return None
-    kept = Stage(stage.index, k, {sa.agent.id: sa for sa in agents})
     return merge(prefix, hint_positions(kept, hint), k), kept

@@ -193,8 +193,10 @@ class FastSession:
         elif self._before is not None:
             changes_optimal = False  # the makespan itself was not proven: no changes were minimised
         moving = stage  # the graphs the late departures keep to
-        if optimal and self._before is None and self.instance.entries:
-            # the entries kept free at the same makespan, if the quick planners find such a plan
+        doors = self.instance.entries
+        if optimal and self._before is None and doors and entries.on_others_entries(plan, k, doors, agents):
+            # the entries kept free at the same makespan, if the quick planners or one clingo
+            # attempt on the full window find such a plan (asp/fast/entries.py)
             kept = entries.keep_entries_free(
                 self.grid,
                 self.settings,
@@ -206,9 +208,11 @@ class FastSession:
                 self._last_plan,
                 quick,
             )
+            if kept is None:
+                kept = self._entries_attempt(stage, prefix, makespan, deadline, stats)
             if kept is not None:
                 plan, moving = kept
-                stats.total_s = time.perf_counter() - started
+            stats.total_s = time.perf_counter() - started
         movers = {
             i: departures.Mover(sa.agent.goal, sa.graph.vertex.values()) for i, sa in moving.agents.items()
         }
@@ -304,6 +308,32 @@ class FastSession:
         stage = self._stage
         assert stage is not None
         return policy.corridors(self.grid, stage, self._last_plan) if stage.index > 0 else {}
+
+    def _entries_attempt(
+        self, stage: Stage, prefix: Plan, h: int, deadline: float | None, stats: SolveStats
+    ) -> tuple[Plan, Stage] | None:
+        """A plan of horizon ``h`` with no agent on another's entry after the stage's time, from
+        one attempt on the full window, and the stage narrowed to those graphs; None when there
+        is none, or when its grounding would overrun the budget (the stage keeps its plan)."""
+        doors = self.instance.entries
+        full = h - stage.time - min(sa.dgoal[sa.graph.begin] for sa in stage.agents.values())
+        window = Attempt({i: full for i in stage.agents})
+        units = facts.window_size(stage, window, h)
+        if self.budget.refusal(units, deadline):
+            return None
+
+        def forbid(n: int) -> list[ctlx.Part]:
+            ctlx.add_facts(self.control, entries.banned_facts(self.grid, stage, n, doors), stats)
+            name = f"entries{n}"
+            self.control.add(name, ["s", "a"], entries.forbid_program(n))
+            return [(name, [clingo.Number(stage.index), clingo.Number(n)])]
+
+        status, symbols = self._attempt_at(h, window, units, deadline, stats, forbid)
+        if status is not Status.OK:
+            return None
+        return merge(prefix, decode(stage, self.grid.width, symbols), stage.time), entries.narrowed(
+            stage, doors
+        )
 
     def _changes_attempt(
         self,
