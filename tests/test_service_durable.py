@@ -108,7 +108,9 @@ def test_a_slow_run_does_not_stall_the_others(tmp_path: Path) -> None:
             for e in events[1:]:
                 assert c.post(f"/runs/{quick}/events", json=event_to_dict(e)).status_code == 200
             thread.join(timeout=REQUEST_S)
-            assert slow.get("status") == 201, slow
+            # at its deadline the slow stage answers: with the best plan it knows (201), or, when a
+            # busy machine left its quick planners no plan by then, 504 (semantics.md, section 13)
+            assert slow.get("status") in (201, 504), slow
             assert answered < slow["done"], (answered, slow)
     finally:
         server.stop()
