@@ -98,7 +98,7 @@ cell(s,a,A,N,T) :- narrowed(s,a,A), keep(s,a,A,N), dd(s,A,N,S,G), dist(s,A,L),
 % span(s,a,A,N,T0,T1), node N from T0 to T1 (its visits, widened by a slack)
 spanned(s,a,A) :- span(s,a,A,_,_,_).
 cell(s,a,A,N,T) :- span(s,a,A,N,T0,T1), dd(s,A,N,S,G), stagetime(s,K), T = T0..T1, K+S <= T, T <= h-G.
-cell(s,a,A,N,T) :- stay, goal(s,A,N), dist(s,A,L), stagetime(s,K), T = K+L..h.
+cell(s,a,A,N,T) :- stay, goal(s,A,N), dist(s,A,L), stagetime(s,K), T = K+L..h, delay(s,a,A,_).
 
 % the start position at the stage's time; then from every position one move (or wait) to a
 % cell at the next time: exactly one until the horizon, or in vanish mode until the goal, where
@@ -131,10 +131,12 @@ ev(s,a,U,V,T) :- sw(s,a,_,_,_,T,U,V).
               A : oc(s,a,V,T,A,N), at(s,a,A,N,T), not at(s,a,A,o(A),T-1) }.
 
 % stay: every agent is at its goal at the horizon
-:- query(s,a), stay, agent(s,A), goal(s,A,N), not at(s,a,A,N,h).
+% (the agents of the attempt: those with a delay bound; an attempt that proves a horizon
+% impossible on a subset of the agents leaves the others out, see asp/fast/attempts.py)
+:- query(s,a), stay, delay(s,a,A,_), goal(s,A,N), not at(s,a,A,N,h).
 % vanish: every agent has reached its goal by the horizon
 reached(s,a,A) :- vanish, goal(s,A,N), cell(s,a,A,N,T), at(s,a,A,N,T).
-:- query(s,a), vanish, agent(s,A), not reached(s,a,A).
+:- query(s,a), vanish, delay(s,a,A,_), not reached(s,a,A).
 
 % sum of costs (stay): an agent is done at T when it is on its goal from T to h; it costs every
 % inside time before that. home(s,A,R): on its goal at the stage's start since time R < K.

@@ -39,6 +39,12 @@ NARROW = 2
 # a third of the full one or more, and it usually fails when the narrower ones before it did
 # (g2-instance4's join with TC_W0: 54k and 74k units unsat before the full 88k).
 WORTH_SHARE = 0.5
+# The slacks (steps to spare at the horizon) of the agents that a subset proof keeps: those with
+# little or no time to spare, whose interaction usually decides that a horizon is too short.
+SUBSET_SLACKS = (1, 3)
+# How many horizons above the distance bound the subsets may rule out before the quick planners
+# run (each costs a few tiny groundings; the search's own subset attempts go on past them).
+RAISE_STEPS = 8
 # The hint's window: each agent on its prioritized path's nodes, at most this many steps before
 # or after that plan's visits (0 for an old agent that keeps its previous plan): room for clingo
 # to find a plan of its own while the prioritized plan is surely inside.
@@ -92,6 +98,9 @@ class Attempt:
     delays: dict[AgentId, int]
     narrow: dict[AgentId, frozenset[Vertex]] = field(default_factory=dict)
     spans: dict[AgentId, list[tuple[Node, int, int]]] = field(default_factory=dict)
+    # only the agents of ``delays`` take part (the others are left out): a plan of theirs is no
+    # plan of the stage, but if they have none at the horizon, the stage has none (a relaxation)
+    subset: bool = False
 
 
 class HorizonSearch:
@@ -173,6 +182,23 @@ def planning_limits(deadline: float | None, agents: int, saves: float | None = N
     )
 
 
+def subsets(h: int, full: int, stage: Stage) -> list[Attempt]:
+    """Attempts that may prove horizon ``h`` impossible on a subset of the agents, cheaply: the
+    agents with at most ``m`` steps to spare (m in SUBSET_SLACKS), on their full windows, the
+    others left out. Such agents have few cells each (a cell needs dstart + dgoal <= h - k), so
+    the window is small; and a bottleneck that delays the team shows among them. Only subsets
+    with at least two agents and fewer than all, each larger than the one before."""
+    k = stage.time
+    out: list[Attempt] = []
+    seen = 1
+    for m in SUBSET_SLACKS:
+        members = [i for i, sa in stage.agents.items() if sa.dgoal[sa.graph.begin] >= h - k - m]
+        if seen < len(members) < len(stage.agents):
+            out.append(Attempt({i: full for i in members}, subset=True))
+            seen = len(members)
+    return out
+
+
 def attempts(
     h: int,
     full: int,
@@ -180,6 +206,7 @@ def attempts(
     first: int,
     hint: Hint | None,
     narrow: Callable[[], dict[AgentId, frozenset[Vertex]]],
+    proofs: bool = False,
 ) -> list[Attempt]:
     """The attempts at horizon ``h``, the last cutting nothing (delay bound ``full``).
 
@@ -203,7 +230,10 @@ def attempts(
     if hint is not None:  # the delays the prioritized plan needed at its (later) horizon
         widest = DELAY_STEPS[-1] * first
         tries.append(Attempt({i: min(full, max(widest, d)) for i, d in hint.delays.items()}))
-    return [*tries, last]
+    # with ``proofs``, first the subsets that may prove h impossible: tiny windows (hundreds of
+    # units where the full one has a hundred thousand), so they cost little when they do not
+    proof = subsets(h, full, stage) if proofs else []
+    return [*proof, *tries, last]
 
 
 def worth_grounding(

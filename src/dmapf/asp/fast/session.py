@@ -148,6 +148,8 @@ class FastSession:
             return StageOutcome(Status.TIMEOUT, None, stats, message="the deadline passed", lower_bound=lb)
         ctlx.add_facts(ctl, facts.stage_facts(self.grid, self.settings, s, k, agents, prefix), stats)
         ctlx.ground(ctl, [("stage", [clingo.Number(s)])], stats)
+        if self.settings.objective is Objective.MAKESPAN:
+            lb = self._raise_bound(stage, lb, cap, deadline, stats)
         first = policy.first_delay(self.settings, self.max_horizon)
         limit = policy.hint_limit(k, lb, cap)
         quick = policy.planning_limits(deadline, len(agents), self._full_window_seconds(stage, lb, deadline))
@@ -259,7 +261,8 @@ class FastSession:
             full = h - k - min_dist  # a delay bound this large cuts nothing
             status = Status.UNSAT
             refusal = ""
-            tries = policy.attempts(h, full, stage, first, hint, self._corridors)
+            proofs = self.settings.objective is Objective.MAKESPAN
+            tries = policy.attempts(h, full, stage, first, hint, self._corridors, proofs)
             for attempt, units in policy.worth_grounding(
                 tries,
                 lambda attempt: facts.window_size(stage, attempt, h),
@@ -271,6 +274,12 @@ class FastSession:
                 if refusal:  # the attempts after it are larger still
                     break
                 status, symbols = self._attempt_at(h, attempt, units, deadline, stats)
+                if attempt.subset:
+                    if status is Status.OK:  # the subset's plan is no plan: undecided, go on
+                        status = Status.UNSAT
+                        continue
+                    if status is Status.UNSAT:  # no plan for some agents: none for all (proven)
+                        break
                 if status is Status.OK:
                     positions = decode(stage, self.grid.width, symbols)
                     missing = [sa.agent.id for sa in agents if not positions.get(sa.agent.id)]
@@ -292,6 +301,30 @@ class FastSession:
                 search.cap = cap  # never expected: the hint's window holds a plan
                 self.hint_misses += 1
         return proven, refused
+
+    def _raise_bound(self, stage: Stage, lb: int, cap: int, deadline: float | None, stats: SolveStats) -> int:
+        """The lower bound raised past the horizons that a subset of the agents proves impossible
+        (attempts.subsets: tiny windows), before the quick planners aim at it: a prioritized plan
+        that ends at the raised bound needs no other search. At most RAISE_STEPS horizons."""
+        min_dist = min(sa.dgoal[sa.graph.begin] for sa in stage.agents.values())
+        for _ in range(policy.RAISE_STEPS):
+            if lb >= cap or ctlx.expired(deadline):
+                break
+            impossible = False
+            for attempt in policy.subsets(lb, lb - stage.time - min_dist, stage):
+                units = facts.window_size(stage, attempt, lb)
+                if self.budget.refusal(units, deadline):
+                    break
+                status, _ = self._attempt_at(lb, attempt, units, deadline, stats)
+                if status is Status.UNSAT:
+                    impossible = True
+                    break
+                if status is not Status.OK:
+                    return lb
+            if not impossible:
+                break
+            lb += 1
+        return lb
 
     def _full_window_seconds(self, stage: Stage, lb: int, deadline: float | None) -> float | None:
         """About how long grounding the full window at the lower bound takes (what a quick plan
@@ -386,10 +419,11 @@ class FastSession:
         answer = ctlx.solve(ctl, deadline, stats)
         grounding, grown = stats.ground_s - ground_before, resident_memory() - memory_before
         log.debug(
-            "stage %d, attempt %d at horizon %d: %d units, grounding %.3f s, memory %+d MiB: %s",
+            "stage %d, attempt %d at horizon %d%s: %d units, grounding %.3f s, memory %+d MiB: %s",
             stage.index,
             n,
             h,
+            f" ({len(attempt.delays)} of {len(stage.agents)} agents)" if attempt.subset else "",
             units,
             grounding,
             grown // MIB,
