@@ -266,6 +266,7 @@ def prioritized_hint(
     first: int,
     last_plan: Plan | None,
     limits: QuickLimits,
+    raise_bound: Callable[[int], int] | None = None,
 ) -> Hint | None:
     """A quick plan's horizon (at most ``limit``), per-agent delays and spans, or None (none
     found within ``limits``, see :func:`planning_limits`).
@@ -305,6 +306,8 @@ def prioritized_hint(
         deadline=limits.deadline,
     )
     horizon = None if paths is None else max(k + len(p) - 1 for p in paths.values())
+    if raise_bound is not None and (horizon is None or horizon > lb):
+        lb = raise_bound(lb)  # the horizons that subsets prove impossible: no plan aims below
     found = [horizon]
     for latest in (False, True):  # PIBT's two orders of priority, as long as the bound is missed
         if horizon is not None and horizon <= lb:

@@ -24,6 +24,10 @@ from dmapf.asp.fast.models import hint_positions, merge
 from dmapf.asp.fast.program import renamed
 from dmapf.model import Grid, Plan, Settings, Vertex
 
+# The clingo attempt is made when its grounding would take at most as long as the stage so far,
+# or this many seconds: a small stage may still afford a small window.
+ENTRIES_FLOOR_S = 1.0
+
 
 def own_cells(sa: StageAgent) -> frozenset[Vertex]:
     """The entries an agent may use: its start, its goal and where it stands now."""
@@ -75,29 +79,26 @@ def forbid_program(attempt: int) -> str:
     return f":- {at}(s,a,A,N,T), vx(N,V), banned(s,a,A,V), stagetime(s,K), T > K.\n"
 
 
+def reachable(stage: Stage) -> bool:
+    """Whether every agent of ``stage`` can still reach its goal on its graph."""
+    return all(sa.graph.begin in sa.dgoal for sa in stage.agents.values())
+
+
 def keep_entries_free(
     grid: Grid,
     settings: Settings,
-    stage: Stage,
-    entries: frozenset[Vertex],
+    kept: Stage,
     prefix: Plan,
-    plan: Plan,
     makespan: int,
     last_plan: Plan | None,
     limits: policy.QuickLimits,
-) -> tuple[Plan, Stage] | None:
-    """A plan of ``makespan`` (or less) in which no agent stands on another's entry after the
-    stage's time, and the stage it was planned on; None when ``plan`` already keeps them free,
-    or when the quick planners find none within ``limits``."""
-    k = stage.time
-    if not entries or not on_others_entries(plan, k, entries, stage.agents.values()):
-        return None
-    kept = narrowed(stage, entries)
+) -> Plan | None:
+    """A plan of ``makespan`` (or less) on ``kept``, the stage :func:`narrowed` to graphs without
+    the others' entries, from the quick planners within ``limits``; None if they find none."""
+    k = kept.time
     agents = list(kept.agents.values())
-    if any(sa.graph.begin not in sa.dgoal for sa in agents):
-        return None  # an agent cannot reach its goal without crossing an entry
     first = policy.first_delay(settings, makespan)
     hint = policy.prioritized_hint(grid, settings, k, agents, makespan, makespan, first, last_plan, limits)
     if hint is None or hint.horizon > makespan:
         return None
-    return merge(prefix, hint_positions(kept, hint), k), kept
+    return merge(prefix, hint_positions(kept, hint), k)

@@ -148,14 +148,19 @@ class FastSession:
             return StageOutcome(Status.TIMEOUT, None, stats, message="the deadline passed", lower_bound=lb)
         ctlx.add_facts(ctl, facts.stage_facts(self.grid, self.settings, s, k, agents, prefix), stats)
         ctlx.ground(ctl, [("stage", [clingo.Number(s)])], stats)
-        if self.settings.objective is Objective.MAKESPAN:
-            lb = self._raise_bound(stage, lb, cap, deadline, stats)
         first = policy.first_delay(self.settings, self.max_horizon)
         limit = policy.hint_limit(k, lb, cap)
         quick = policy.planning_limits(deadline, len(agents), self._full_window_seconds(stage, lb, deadline))
+        raised = [lb]  # the bound once the subsets have ruled out the horizons they can
+
+        def raise_bound(bound: int) -> int:
+            raised[0] = self._raise_bound(stage, bound, cap, deadline, stats)
+            return raised[0]
+
         hint = policy.prioritized_hint(
-            self.grid, self.settings, k, agents, lb, limit, first, self._last_plan, quick
+            self.grid, self.settings, k, agents, lb, limit, first, self._last_plan, quick, raise_bound
         )
+        lb = raised[0]
         plans: dict[int, Plan] = {}
         if hint is not None:  # a valid plan already, kept in case a limit comes before a better one
             plans[hint.horizon] = merge(prefix, hint_positions(stage, hint), k)
@@ -199,21 +204,16 @@ class FastSession:
         if optimal and self._before is None and doors and entries.on_others_entries(plan, k, doors, agents):
             # the entries kept free at the same makespan, if the quick planners or one clingo
             # attempt on the full window find such a plan (asp/fast/entries.py)
-            kept = entries.keep_entries_free(
-                self.grid,
-                self.settings,
-                stage,
-                self.instance.entries,
-                prefix,
-                plan,
-                makespan,
-                self._last_plan,
-                quick,
-            )
-            if kept is None:
-                kept = self._entries_attempt(stage, prefix, makespan, deadline, stats)
-            if kept is not None:
-                plan, moving = kept
+            narrow = entries.narrowed(stage, doors)
+            if entries.reachable(narrow):  # else some agent must cross another's entry
+                free = entries.keep_entries_free(
+                    self.grid, self.settings, narrow, prefix, makespan, self._last_plan, quick
+                )
+                spent = time.perf_counter() - started
+                if free is None:
+                    free = self._entries_attempt(stage, prefix, makespan, deadline, stats, spent)
+                if free is not None:
+                    plan, moving = free, narrow
             stats.total_s = time.perf_counter() - started
         movers = {
             i: departures.Mover(sa.agent.goal, sa.graph.vertex.values()) for i, sa in moving.agents.items()
@@ -304,8 +304,9 @@ class FastSession:
 
     def _raise_bound(self, stage: Stage, lb: int, cap: int, deadline: float | None, stats: SolveStats) -> int:
         """The lower bound raised past the horizons that a subset of the agents proves impossible
-        (attempts.subsets: tiny windows), before the quick planners aim at it: a prioritized plan
-        that ends at the raised bound needs no other search. At most RAISE_STEPS horizons."""
+        (attempts.subsets: tiny windows), asked for when the prioritized plan misses the bound,
+        before PIBT/LaCAM aim at it: a plan that ends at the raised bound needs no other search.
+        At most RAISE_STEPS horizons."""
         min_dist = min(sa.dgoal[sa.graph.begin] for sa in stage.agents.values())
         for _ in range(policy.RAISE_STEPS):
             if lb >= cap or ctlx.expired(deadline):
@@ -343,16 +344,18 @@ class FastSession:
         return policy.corridors(self.grid, stage, self._last_plan) if stage.index > 0 else {}
 
     def _entries_attempt(
-        self, stage: Stage, prefix: Plan, h: int, deadline: float | None, stats: SolveStats
-    ) -> tuple[Plan, Stage] | None:
+        self, stage: Stage, prefix: Plan, h: int, deadline: float | None, stats: SolveStats, spent: float
+    ) -> Plan | None:
         """A plan of horizon ``h`` with no agent on another's entry after the stage's time, from
-        one attempt on the full window, and the stage narrowed to those graphs; None when there
-        is none, or when its grounding would overrun the budget (the stage keeps its plan)."""
+        one attempt on the full window; None when there is none, or when its grounding would
+        overrun the budget or take longer than the stage has so far (``spent`` seconds, at least
+        ENTRIES_FLOOR_S): a preference is not worth more than the stage itself."""
         doors = self.instance.entries
         full = h - stage.time - min(sa.dgoal[sa.graph.begin] for sa in stage.agents.values())
         window = Attempt({i: full for i in stage.agents})
         units = facts.window_size(stage, window, h)
-        if self.budget.refusal(units, deadline):
+        worth = policy.grounding_seconds(units) <= max(entries.ENTRIES_FLOOR_S, spent)
+        if not worth or self.budget.refusal(units, deadline):
             return None
 
         def forbid(n: int) -> list[ctlx.Part]:
@@ -364,9 +367,7 @@ class FastSession:
         status, symbols = self._attempt_at(h, window, units, deadline, stats, forbid)
         if status is not Status.OK:
             return None
-        return merge(prefix, decode(stage, self.grid.width, symbols), stage.time), entries.narrowed(
-            stage, doors
-        )
+        return merge(prefix, decode(stage, self.grid.width, symbols), stage.time)
 
     def _changes_attempt(
         self,
