@@ -24,9 +24,11 @@ from dmapf.asp.fast.models import hint_positions, merge
 from dmapf.asp.fast.program import renamed
 from dmapf.model import Grid, Plan, Settings, Vertex
 
-# The clingo attempt is made when its grounding would take at most as long as the stage so far,
-# or this many seconds: a small stage may still afford a small window.
-ENTRIES_FLOOR_S = 1.0
+# The clingo attempt is made only when its grounding would take at most this many seconds (by
+# the calibration of asp/limits.py): a preference is not worth a long grounding.
+ENTRIES_MAX_S = 1.0
+# The quick planners' work for it: a quarter of what the stage's own quick plan may use.
+QUICK_SHARE = 4
 
 
 def own_cells(sa: StageAgent) -> frozenset[Vertex]:
@@ -77,6 +79,11 @@ def forbid_program(attempt: int) -> str:
     (it reads the attempt's own copy of ``at``, see :mod:`dmapf.asp.fast.program`)."""
     at = renamed("at", attempt)
     return f":- {at}(s,a,A,N,T), vx(N,V), banned(s,a,A,V), stagetime(s,K), T > K.\n"
+
+
+def budget(quick: policy.QuickLimits) -> policy.QuickLimits:
+    """The quick planners' limits for keeping entries free: a share (QUICK_SHARE) of the stage's."""
+    return policy.QuickLimits(quick.expansions // QUICK_SHARE, quick.moves // QUICK_SHARE, quick.deadline)
 
 
 def reachable(stage: Stage) -> bool:

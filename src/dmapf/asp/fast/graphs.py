@@ -87,6 +87,7 @@ class Stage:
     agents: dict[AgentId, StageAgent] = field(default_factory=dict)
     dd_sent: dict[AgentId, set[Node]] = field(default_factory=dict)  # nodes whose dd facts were added
     corridors: dict[AgentId, frozenset[Vertex]] | None = None  # see attempts.corridors, once per stage
+    undecided: set[int] = field(default_factory=set)  # horizons whose subsets all had plans
 
 
 class Graphs:

@@ -207,11 +207,10 @@ class FastSession:
             narrow = entries.narrowed(stage, doors)
             if entries.reachable(narrow):  # else some agent must cross another's entry
                 free = entries.keep_entries_free(
-                    self.grid, self.settings, narrow, prefix, makespan, self._last_plan, quick
+                    self.grid, self.settings, narrow, prefix, makespan, self._last_plan, entries.budget(quick)
                 )
-                spent = time.perf_counter() - started
                 if free is None:
-                    free = self._entries_attempt(stage, prefix, makespan, deadline, stats, spent)
+                    free = self._entries_attempt(stage, prefix, makespan, deadline, stats)
                 if free is not None:
                     plan, moving = free, narrow
             stats.total_s = time.perf_counter() - started
@@ -261,7 +260,7 @@ class FastSession:
             full = h - k - min_dist  # a delay bound this large cuts nothing
             status = Status.UNSAT
             refusal = ""
-            proofs = self.settings.objective is Objective.MAKESPAN
+            proofs = self.settings.objective is Objective.MAKESPAN and h not in stage.undecided
             tries = policy.attempts(h, full, stage, first, hint, self._corridors, proofs)
             for attempt, units in policy.worth_grounding(
                 tries,
@@ -323,6 +322,7 @@ class FastSession:
                 if status is not Status.OK:
                     return lb
             if not impossible:
+                stage.undecided.add(lb)  # the search need not try these subsets again
                 break
             lb += 1
         return lb
@@ -344,17 +344,17 @@ class FastSession:
         return policy.corridors(self.grid, stage, self._last_plan) if stage.index > 0 else {}
 
     def _entries_attempt(
-        self, stage: Stage, prefix: Plan, h: int, deadline: float | None, stats: SolveStats, spent: float
+        self, stage: Stage, prefix: Plan, h: int, deadline: float | None, stats: SolveStats
     ) -> Plan | None:
         """A plan of horizon ``h`` with no agent on another's entry after the stage's time, from
         one attempt on the full window; None when there is none, or when its grounding would
-        overrun the budget or take longer than the stage has so far (``spent`` seconds, at least
-        ENTRIES_FLOOR_S): a preference is not worth more than the stage itself."""
+        overrun the budget or take longer than ENTRIES_MAX_S: a preference is not worth a long
+        grounding."""
         doors = self.instance.entries
         full = h - stage.time - min(sa.dgoal[sa.graph.begin] for sa in stage.agents.values())
         window = Attempt({i: full for i in stage.agents})
         units = facts.window_size(stage, window, h)
-        worth = policy.grounding_seconds(units) <= max(entries.ENTRIES_FLOOR_S, spent)
+        worth = policy.grounding_seconds(units) <= entries.ENTRIES_MAX_S
         if not worth or self.budget.refusal(units, deadline):
             return None
 
