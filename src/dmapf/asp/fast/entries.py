@@ -22,7 +22,7 @@ from dmapf.asp.fast import attempts as policy
 from dmapf.asp.fast.graphs import Stage, StageAgent, vertex_id, within
 from dmapf.asp.fast.models import hint_positions, merge
 from dmapf.asp.fast.program import renamed
-from dmapf.model import Grid, Plan, Settings, Vertex
+from dmapf.model import AgentId, Grid, Plan, Settings, Vertex
 
 # The clingo attempt is made only when its grounding would take at most this many seconds (by
 # the calibration of asp/limits.py): a preference is not worth a long grounding.
@@ -58,19 +58,32 @@ def without_entries(sa: StageAgent, entries: frozenset[Vertex]) -> StageAgent:
     return within(sa, lambda v: v not in banned)
 
 
-def narrowed(stage: Stage, entries: frozenset[Vertex]) -> Stage:
-    """``stage`` with every agent on its graph without the others' entries."""
-    return Stage(stage.index, stage.time, {i: without_entries(sa, entries) for i, sa in stage.agents.items()})
+def narrowed(stage: Stage, entries: frozenset[Vertex]) -> tuple[Stage, frozenset[AgentId]]:
+    """``stage`` with each agent that can reach its goal without the others' entries on its graph
+    without them, and those agents (the others, e.g. an old agent of Revise-and-Augment whose
+    path crosses one, keep their graphs)."""
+    agents = {}
+    kept_off = set()
+    for i, sa in stage.agents.items():
+        narrow = without_entries(sa, entries)
+        if narrow.graph.begin in narrow.dgoal:
+            agents[i] = narrow
+            kept_off.add(i)
+        else:
+            agents[i] = sa
+    return Stage(stage.index, stage.time, agents), frozenset(kept_off)
 
 
-def banned_facts(grid: Grid, stage: Stage, attempt: int, entries: frozenset[Vertex]) -> list[clingo.Symbol]:
-    """``banned(s,a,A,V)``: in attempt ``a`` of stage ``s``, agent ``A`` may not be on vertex ``V``
-    (an entry not its own) after the stage's time."""
+def banned_facts(
+    grid: Grid, stage: Stage, attempt: int, entries: frozenset[Vertex], kept_off: frozenset[AgentId]
+) -> list[clingo.Symbol]:
+    """``banned(s,a,A,V)``: in attempt ``a`` of stage ``s``, agent ``A`` (of ``kept_off``) may not
+    be on vertex ``V`` (an entry not its own) after the stage's time."""
     s, a = clingo.Number(stage.index), clingo.Number(attempt)
     return [
         clingo.Function("banned", [s, a, clingo.Number(i), clingo.Number(vertex_id(grid, v))])
-        for i, sa in stage.agents.items()
-        for v in sorted(entries - own_cells(sa))
+        for i in sorted(kept_off)
+        for v in sorted(entries - own_cells(stage.agents[i]))
     ]
 
 
@@ -84,11 +97,6 @@ def forbid_program(attempt: int) -> str:
 def budget(quick: policy.QuickLimits) -> policy.QuickLimits:
     """The quick planners' limits for keeping entries free: a share (QUICK_SHARE) of the stage's."""
     return policy.QuickLimits(quick.expansions // QUICK_SHARE, quick.moves // QUICK_SHARE, quick.deadline)
-
-
-def reachable(stage: Stage) -> bool:
-    """Whether every agent of ``stage`` can still reach its goal on its graph."""
-    return all(sa.graph.begin in sa.dgoal for sa in stage.agents.values())
 
 
 def keep_entries_free(

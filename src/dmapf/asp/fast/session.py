@@ -204,13 +204,14 @@ class FastSession:
         if optimal and self._before is None and doors and entries.on_others_entries(plan, k, doors, agents):
             # the entries kept free at the same makespan, if the quick planners or one clingo
             # attempt on the full window find such a plan (asp/fast/entries.py)
-            narrow = entries.narrowed(stage, doors)
-            if entries.reachable(narrow):  # else some agent must cross another's entry
+            narrow, kept_off = entries.narrowed(stage, doors)
+            offenders = [stage.agents[i] for i in kept_off]  # those that can keep off
+            if entries.on_others_entries(plan, k, doors, offenders):
                 free = entries.keep_entries_free(
                     self.grid, self.settings, narrow, prefix, makespan, self._last_plan, entries.budget(quick)
                 )
                 if free is None:
-                    free = self._entries_attempt(stage, prefix, makespan, deadline, stats)
+                    free = self._entries_attempt(stage, prefix, makespan, deadline, stats, kept_off)
                 if free is not None:
                     plan, moving = free, narrow
             stats.total_s = time.perf_counter() - started
@@ -344,7 +345,13 @@ class FastSession:
         return policy.corridors(self.grid, stage, self._last_plan) if stage.index > 0 else {}
 
     def _entries_attempt(
-        self, stage: Stage, prefix: Plan, h: int, deadline: float | None, stats: SolveStats
+        self,
+        stage: Stage,
+        prefix: Plan,
+        h: int,
+        deadline: float | None,
+        stats: SolveStats,
+        kept_off: frozenset[AgentId],
     ) -> Plan | None:
         """A plan of horizon ``h`` with no agent on another's entry after the stage's time, from
         one attempt on the full window; None when there is none, or when its grounding would
@@ -359,7 +366,7 @@ class FastSession:
             return None
 
         def forbid(n: int) -> list[ctlx.Part]:
-            ctlx.add_facts(self.control, entries.banned_facts(self.grid, stage, n, doors), stats)
+            ctlx.add_facts(self.control, entries.banned_facts(self.grid, stage, n, doors, kept_off), stats)
             name = f"entries{n}"
             self.control.add(name, ["s", "a"], entries.forbid_program(n))
             return [(name, [clingo.Number(stage.index), clingo.Number(n)])]
