@@ -67,9 +67,10 @@ def prioritized_hint(
     first: int,
     last_plan: Plan | None,
     limits: policy.QuickLimits,
+    raise_bound: Callable[[int], int] | None = None,
 ) -> policy.Hint | None:
     started = time.perf_counter()
-    out = _prioritized_hint(grid, settings, k, agents, lb, limit, first, last_plan, limits)
+    out = _prioritized_hint(grid, settings, k, agents, lb, limit, first, last_plan, limits, raise_bound)
     horizon = None if out is None else out.horizon
     print(f"  time {k}: lower bound {lb}, prioritized plan {horizon} ({time.perf_counter() - started:.2f} s)")
     return out
