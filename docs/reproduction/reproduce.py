@@ -572,11 +572,14 @@ def summary(published: dict[str, Any], found: dict[tuple[str, str], Results]) ->
                 f"paper's for **{equal} of {pairs}** map and method pairs."
             )
     for (exp, enc), res in found.items():
-        refused = sum(1 for run in res.runs.values() if run.end.status is Status.REFUSED)
-        if refused:
-            out.append(
-                f"* `{FOLDERS[(exp, enc)]}`: {refused} of {len(res.runs)} runs refused a join (listed below)."
-            )
+        for label, fewest in (("", False), (" with `--changes min`", True)):
+            runs = [run for (_, m), run in res.runs.items() if m.endswith("+min") == fewest]
+            refused = sum(1 for run in runs if run.end.status is Status.REFUSED)
+            if refused:
+                out.append(
+                    f"* `{FOLDERS[(exp, enc)]}`: {refused} of {len(runs)} runs{label} refused a join"
+                    " (listed below)."
+                )
     return out
 
 
