@@ -182,6 +182,11 @@ def planning_limits(deadline: float | None, agents: int, saves: float | None = N
     )
 
 
+def full_delay(stage: Stage, h: int) -> int:
+    """The delay bound that cuts nothing at horizon ``h``: the full window of ``stage``."""
+    return h - stage.time - min(sa.dgoal[sa.graph.begin] for sa in stage.agents.values())
+
+
 def subsets(h: int, full: int, stage: Stage) -> list[Attempt]:
     """Attempts that may prove horizon ``h`` impossible on a subset of the agents, cheaply: the
     agents with at most ``m`` steps to spare (m in SUBSET_SLACKS), on their full windows, the

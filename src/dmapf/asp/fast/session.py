@@ -252,13 +252,12 @@ class FastSession:
         the largest horizon proven to have no plan, and the limit that cut the search short ("")."""
         k = stage.time
         agents = stage.agents.values()
-        min_dist = min(sa.dgoal[sa.graph.begin] for sa in agents)
         first = policy.first_delay(self.settings, self.max_horizon)
         search = HorizonSearch(lb, hint.horizon if hint is not None else cap)
         refused = ""  # why the first attempt that was not started could not be
         proven = lb - 1
         while (h := search.next()) is not None:
-            full = h - k - min_dist  # a delay bound this large cuts nothing
+            full = policy.full_delay(stage, h)  # a delay bound this large cuts nothing
             status = Status.UNSAT
             refusal = ""
             proofs = self.settings.objective is Objective.MAKESPAN and h not in stage.undecided
@@ -307,12 +306,11 @@ class FastSession:
         (attempts.subsets: tiny windows), asked for when the prioritized plan misses the bound,
         before PIBT/LaCAM aim at it: a plan that ends at the raised bound needs no other search.
         At most RAISE_STEPS horizons."""
-        min_dist = min(sa.dgoal[sa.graph.begin] for sa in stage.agents.values())
         for _ in range(policy.RAISE_STEPS):
             if lb >= cap or ctlx.expired(deadline):
                 break
             impossible = False
-            for attempt in policy.subsets(lb, lb - stage.time - min_dist, stage):
+            for attempt in policy.subsets(lb, policy.full_delay(stage, lb), stage):
                 units = facts.window_size(stage, attempt, lb)
                 if self.budget.refusal(units, deadline):
                     break
@@ -331,8 +329,7 @@ class FastSession:
     def _full_window_seconds(self, stage: Stage, lb: int, deadline: float | None) -> float | None:
         """About how long grounding the full window at the lower bound takes (what a quick plan
         at the bound saves), or None if that grounding could not start before ``deadline``."""
-        min_dist = min(sa.dgoal[sa.graph.begin] for sa in stage.agents.values())
-        full = lb - stage.time - min_dist
+        full = policy.full_delay(stage, lb)
         units = facts.window_size(stage, Attempt({i: full for i in stage.agents}), lb)
         if self.budget.refusal(units, deadline):
             return None
@@ -358,7 +355,7 @@ class FastSession:
         overrun the budget or take longer than ENTRIES_MAX_S: a preference is not worth a long
         grounding."""
         doors = self.instance.entries
-        full = h - stage.time - min(sa.dgoal[sa.graph.begin] for sa in stage.agents.values())
+        full = policy.full_delay(stage, h)
         window = Attempt({i: full for i in stage.agents})
         units = facts.window_size(stage, window, h)
         worth = policy.grounding_seconds(units) <= entries.ENTRIES_MAX_S
