@@ -89,13 +89,15 @@ BUDGET_FACTOR = 1.0
 BUDGET_FLOOR = 2.0
 # The A* expansions of each try of the kept plan (the prioritized planner's default is 400,000:
 # about a second on experiment 2's maps, half the budget's floor).
-KEPT_EXPANSIONS = 100_000
+KEPT_EXPANSIONS = 30_000
 
 # ground and solve one attempt, with extra parts added to the control (the session's _attempt_at)
 SolveAttempt = Callable[
     [int, Attempt, float | None, SolveStats, Callable[[int], list[ctlx.Part]]],
     tuple[Status, list[Symbol]],
 ]
+# add extra parts to the search's last attempt, still grounded, and solve it again
+Reuse = Callable[[float | None, SolveStats, Callable[[int], list[ctlx.Part]]], tuple[Status, list[Symbol]]]
 
 
 @cache
@@ -349,27 +351,35 @@ def fewest_changes(
     optimal: int,
     cap: int,
     slack: int,
-    min_dist: int,
+    full: int,
     deadline: float | None,
     stats: SolveStats,
     spent: float = 0.0,
+    reuse: Reuse | None = None,
 ) -> Fewest | None:
     """The plan of stage ``stage`` that changes the fewest old agents (see the module), at most
     ``slack`` steps above the optimal horizon ``optimal``, or None: then the caller keeps
-    ``found``, the plan of its horizon search.
+    ``found``, the plan of its horizon search; ``full``: the delay bound that cuts nothing at
+    ``optimal + slack``.
 
     Makespan objective: first the kept plan (:func:`kept_plan`). When it changes nothing, it is
     the minimum, proven, and no attempt is grounded; else the better of it and ``found`` is the
     plan to beat, and its changed paths bound the attempt's (the ``most`` fact).
 
+    Then, without a slack, ``reuse`` (when the search's last attempt, the one that found
+    ``found``, grounded the full window at ``optimal``) adds the changes part to that ground
+    window and optimises there: no window is grounded again, and a finished optimisation is the
+    proven minimum. Else, when the changed paths come first (the makespan objective, or a
+    slack), the window of the plans that change no path (:func:`kept_paths_window`); when it
+    has none, the changes window (:func:`changes_window`).
+
     A plan is returned when its minimum is proven, or else the best known in the order the
-    attempt minimises: the attempt's (from a smaller window, or cut short by the deadline or the
-    attempt's budget: see BUDGET_FACTOR; ``spent`` is what the stage took so far, in seconds),
-    or the kept plan when that is better than both."""
+    attempts minimise: an attempt's (from a smaller window, or cut short by the deadline or the
+    budget: see BUDGET_FACTOR; ``spent`` is what the stage took so far, in seconds), or the
+    kept plan when that is better than both."""
     budget = time.monotonic() + max(BUDGET_FLOOR, BUDGET_FACTOR * spent)
     deadline = budget if deadline is None else min(deadline, budget)
     h = min(optimal + slack, cap)
-    full = h - stage.time - min_dist  # a delay bound this large cuts nothing
     stay = settings.at_goal is AtGoal.STAY
     late = h > optimal
 
@@ -391,45 +401,96 @@ def fewest_changes(
                 best, best_key = Fewest(plan, makespan, False), mine
         # the changed paths come first (cost is 0: makespan objective), with or without a slack
         most = best_key[0] if late else best_key[1]
-    window = changes_window(grid, stage, h, full, best.plan if best else found, before, stay)
-    complete = all(d >= full for d in window.delays.values())
-
-    def extra(n: int) -> list[ctlx.Part]:
-        made = list(changes_facts(grid, settings, stage, n, before, h, optimal, most))
-        ctlx.add_facts(control, made, stats)
-        name = f"changes{n}"
-        control.add(name, ["s", "a", "h"], changes_copy(n))
-        return [(name, [clingo.Number(stage.index), clingo.Number(n), clingo.Number(h)])]
 
     solve_conf = control.configuration.solve
     assert isinstance(solve_conf, clingo.Configuration)
     solver_conf = control.configuration.solver
     assert isinstance(solver_conf, clingo.Configuration)
-    models, strategy = solve_conf.models, solver_conf.opt_strategy
-    solve_conf.models = "0"  # optimise: enumerate better plans up to the optimum
-    # core-guided optimisation: the least changes are usually near zero, where its lower bounds
-    # meet the optimum quickly (random-32-32-10, 40 agents: 1.7 s, against no proof in 50 s
-    # with the default branch-and-bound)
-    solver_conf.opt_strategy = "usc"
-    try:
-        status, symbols = solve_attempt(h, window, deadline, stats, extra)
-    finally:
-        solve_conf.models, solver_conf.opt_strategy = models, strategy
-    if status is not Status.OK:
+
+    def minimise(window: Attempt | None, most: int | None) -> tuple[Status, Fewest | None]:
+        """Ground ``window`` at ``h`` (None: add to the search's ground window) with the changes
+        part (at most ``most`` changed paths) and optimise; the status, and the best plan found
+        (``proven``: the optimisation finished) when there is one."""
+
+        def extra(n: int) -> list[ctlx.Part]:
+            made = list(changes_facts(grid, settings, stage, n, before, h, optimal, most))
+            ctlx.add_facts(control, made, stats)
+            name = f"changes{n}"
+            control.add(name, ["s", "a", "h"], changes_copy(n))
+            return [(name, [clingo.Number(stage.index), clingo.Number(n), clingo.Number(h)])]
+
+        models, strategy = solve_conf.models, solver_conf.opt_strategy
+        solve_conf.models = "0"  # optimise: enumerate better plans up to the optimum
+        # core-guided optimisation: the least changes are usually near zero, where its lower
+        # bounds meet the optimum quickly (random-32-32-10, 40 agents: 1.7 s, against no proof
+        # in 50 s with the default branch-and-bound)
+        solver_conf.opt_strategy = "usc"
+        try:
+            if window is None:
+                assert reuse is not None
+                status, symbols = reuse(deadline, stats, extra)
+            else:
+                status, symbols = solve_attempt(h, window, deadline, stats, extra)
+        finally:
+            solve_conf.models, solver_conf.opt_strategy = models, strategy
+        if status is not Status.OK:
+            return status, None
+        positions = decode(stage, grid.width, symbols)
+        plan = merge(prefix, positions, stage.time)
+        return status, Fewest(plan, makespan_of(stage, positions), not ctlx.expired(deadline))
+
+    def better(fewest: Fewest) -> Fewest | None:
+        """``fewest`` unless it is unproven and worse than the best known (a plan of a smaller
+        window, or of an interrupted optimisation, may be worse, for the cost or the changes)."""
+        if fewest.proven or key(fewest.plan, fewest.makespan) <= best_key:
+            return fewest
         return best
-    positions = decode(stage, grid.width, symbols)
-    plan = merge(prefix, positions, stage.time)
-    makespan = makespan_of(stage, positions)
-    mine = key(plan, makespan)
+
+    if reuse is not None and not late:
+        status, fewest = minimise(None, most)
+        if fewest is not None:
+            return better(fewest)  # the full window: its finished optimisation is the minimum
+        if ctlx.expired(deadline):
+            return best
+    if late or settings.objective is Objective.MAKESPAN:
+        # The changed paths come first: the plans that change no path, if there are any, hold
+        # the minimum, and their window (every delay bound in full) holds them all.
+        keeping = kept_paths_window(stage, before, full)
+        if keeping is not None:
+            status, fewest = minimise(keeping, 0)
+            if fewest is not None:
+                return better(fewest)
+            if ctlx.expired(deadline):
+                return best  # cut short: no time is left for another attempt
+            # no plan keeps every path (at least one changes, which the attempt below finds), or
+            # the window was too large to start: the smaller one below may fit
+    window = changes_window(grid, stage, h, full, best.plan if best else found, before, stay)
+    complete = all(d >= full for d in window.delays.values())
+    status, fewest = minimise(window, most)
+    if fewest is None:
+        return best
     # proven: the optimisation finished on the full window; or it found no change at all at the
     # optimal makespan, which no window can better
-    unchanged = settings.objective is Objective.MAKESPAN and h == optimal and not any(mine)
-    proven = not ctlx.expired(deadline) and (complete or unchanged)
-    # A plan of a smaller window, or of an interrupted optimisation, may be worse than the best
-    # known (for the cost, or for the changes): it is taken only when it is not.
-    if not proven and mine > best_key:
-        return best
-    return Fewest(plan, makespan, proven)
+    unchanged = settings.objective is Objective.MAKESPAN and not late
+    unchanged = unchanged and not any(key(fewest.plan, fewest.makespan))
+    return better(Fewest(fewest.plan, fewest.makespan, fewest.proven and (complete or unchanged)))
+
+
+def kept_paths_window(stage: Stage, before: Before, full: int) -> Attempt | None:
+    """The full window (every delay bound ``full``) in which each old agent keeps to the vertices
+    of its plan before the event: exactly the plans that change no path (a path changes when it
+    visits a vertex the old one did not, :func:`dmapf.metrics.quality`); None when some old agent
+    cannot reach its goal on those vertices (its path must change)."""
+    narrow: dict[AgentId, frozenset[Vertex]] = {}
+    for i, sa in stage.agents.items():
+        r = before.plan.by_agent.get(i)
+        if i not in before.old or r is None or sa.graph.along_path:
+            continue  # a new agent, or one held to its path already (Revise-and-Augment)
+        cells = frozenset(r.vertices())
+        if sa.graph.begin not in within(sa, cells.__contains__).dgoal:
+            return None
+        narrow[i] = cells
+    return Attempt({i: full for i in stage.agents}, narrow)
 
 
 def order(

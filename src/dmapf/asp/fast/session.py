@@ -49,6 +49,8 @@ class FastSession:
             solve_conf.models = "0"  # optimise: enumerate up to the optimum
         self._stage: Stage | None = None
         self._query: clingo.Symbol | None = None
+        # the live attempt (its query still on) when it found a plan: its number, horizon, window
+        self._found: tuple[int, int, Attempt] | None = None
         self._attempt = 0  # numbers the step(s,a,h) parts of the whole run
         self._last_plan: Plan | None = None  # the plan of the last stage solved
         self._before: changes.Before | None = None  # --changes min: what the stage compares with
@@ -115,6 +117,7 @@ class FastSession:
         if self._query is not None:
             self.control.release_external(self._query)
             self._query = None
+        self._found = None
 
     def _solve_stage(
         self, s: int, k: int, agents: list[StageAgent], prefix: Plan, deadline: float | None, started: float
@@ -188,10 +191,11 @@ class FastSession:
                 best,
                 cap,
                 self.method.makespan_slack,
-                min(sa.dgoal[sa.graph.begin] for sa in agents),
+                policy.full_delay(stage, min(best + self.method.makespan_slack, cap)),
                 deadline,
                 stats,
                 time.perf_counter() - started,
+                self._reuse(stage, best),
             )
             changes_optimal = found is not None and found.proven
             if found is not None:
@@ -435,4 +439,28 @@ class FastSession:
             answer[0].value,
         )
         self.budget.learn(units, grounding, grown)
+        if answer[0] is Status.OK:
+            self._found = (n, h, attempt)
         return answer
+
+    def _reuse(self, stage: Stage, h: int) -> changes.Reuse | None:
+        """When the live attempt found the plan at ``h`` on the full window of ``stage`` (every
+        delay bound in full, no corridor, span or subset): a function that grounds more parts of
+        that attempt (``extra(n)``) and solves it again, for the fewest-changes optimisation
+        (asp/fast/changes.py) to add to the ground window instead of grounding it once more."""
+        if self._found is None:
+            return None
+        n, at, attempt = self._found
+        full = policy.full_delay(stage, h)
+        if at != h or attempt.narrow or attempt.spans or attempt.subset:
+            return None
+        if set(attempt.delays) != set(stage.agents) or min(attempt.delays.values()) < full:
+            return None
+
+        def solve(
+            deadline: float | None, stats: SolveStats, extra: Callable[[int], list[ctlx.Part]]
+        ) -> tuple[Status, list[clingo.Symbol]]:
+            ctlx.ground(self.control, extra(n), stats)
+            return ctlx.solve(self.control, deadline, stats)
+
+        return solve
