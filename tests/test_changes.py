@@ -168,8 +168,37 @@ def _cases() -> Iterator[tuple[int, MethodSpec]]:
             yield seed, m
 
 
-@pytest.mark.parametrize(("seed", "method"), list(_cases()))
-def test_min_equals_the_brute_force_minimum_over_all_optimal_plans(seed: int, method: MethodSpec) -> None:
+# The routes of the changes optimisation (asp/fast/changes.py, fewest_changes), each of which
+# must reach the same minimum: all of them (the search's ground window reused when it was the
+# full one, else the window of the plans that keep every path), without the reuse, and without
+# either (the changes window only).
+ROUTES = ("all", "no reuse", "changes window")
+
+
+def _route(monkeypatch: pytest.MonkeyPatch, route: str) -> None:
+    import dmapf.asp.fast.changes as changes
+    from dmapf.asp.fast.session import FastSession
+
+    if route != "all":
+        monkeypatch.setattr(FastSession, "_reuse", lambda self, stage, h: None)
+    if route == "changes window":
+        monkeypatch.setattr(changes, "kept_paths_window", lambda stage, before, full: None)
+
+
+def _routed_cases() -> Iterator[tuple[int, MethodSpec, str]]:
+    """Every case by all routes; the first four seeds with Replan-All by each other route."""
+    for seed, m in _cases():
+        yield seed, m, ROUTES[0]
+    for route in ROUTES[1:]:
+        for seed in range(4):
+            yield seed, METHODS[0], route
+
+
+@pytest.mark.parametrize(("seed", "method", "route"), list(_routed_cases()))
+def test_min_equals_the_brute_force_minimum_over_all_optimal_plans(
+    seed: int, method: MethodSpec, route: str, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    _route(monkeypatch, route)
     instance, event = _case(seed)
     from dataclasses import replace
 
@@ -327,14 +356,16 @@ def test_with_no_budget_the_best_plan_known_is_kept_unproven(monkeypatch: pytest
 
 
 def test_the_narrow_window_keeps_the_makespan_and_never_changes_more(monkeypatch: pytest.MonkeyPatch) -> None:
-    """With every full window counted too large (as on experiment 2's maps), the attempt grounds
-    the window near the best known plan and the plan before (new agents in a corridor around
-    theirs): its plans are valid, at the optimal makespan, and change no more than `any`'s."""
+    """With every full window counted too large (as on experiment 2's maps) and neither the
+    search's window nor the window of the kept paths at hand, the attempt grounds the window
+    near the best known plan and the plan before (new agents in a corridor around theirs): its
+    plans are valid, at the optimal makespan, and change no more than `any`'s."""
     from dataclasses import replace
 
     import dmapf.asp.fast.changes as changes
 
     monkeypatch.setattr(changes, "FULL_WINDOW_CELLS", 0)
+    _route(monkeypatch, "changes window")
     checked = 0
     for seed in range(8):
         instance, event = _case(seed)
@@ -351,3 +382,55 @@ def test_the_narrow_window_keeps_the_makespan_and_never_changes_more(monkeypatch
             assert _key(*tight) == (0, 0, 0)
         checked += 1
     assert checked
+
+
+def test_the_search_window_is_reused_and_the_kept_paths_window_proves(
+    monkeypatch: pytest.MonkeyPatch,
+) -> None:
+    """On the brute-force cases with the kept plan off (it proves most of them by changing
+    nothing), the changes optimisation adds to the search's ground window when that was the full
+    one (no second grounding of the step part), and otherwise the window of the plans that keep
+    every path proves its minimum when it has a plan: each route is taken on some case, and
+    every result is the brute force's minimum, proven."""
+    from dataclasses import replace
+
+    import dmapf.asp.fast.attempts as policy
+    import dmapf.asp.fast.changes as changes
+    from dmapf.asp.fast.session import FastSession
+
+    taken: dict[str, int] = {"reuse": 0, "kept paths": 0}
+    reuse, window = FastSession._reuse, changes.kept_paths_window
+
+    def spy_reuse(self: FastSession, stage: object, h: int) -> object:
+        found = reuse(self, stage, h)  # type: ignore[arg-type]
+        taken["reuse"] += found is not None
+        return found
+
+    def spy_window(stage: object, before: object, full: int) -> object:
+        found = window(stage, before, full)  # type: ignore[arg-type]
+        taken["kept paths"] += found is not None
+        return found
+
+    monkeypatch.setattr(FastSession, "_reuse", spy_reuse)
+    monkeypatch.setattr(changes, "kept_paths_window", spy_window)
+    monkeypatch.setattr(changes, "kept_plan", lambda *args: None)
+    # the search's windows are full ones (no prioritized hint, no narrower first window), so
+    # that the window of its plan is there to reuse; then without the reuse
+    monkeypatch.setattr(policy, "prioritized_hint", lambda *args: None)
+    monkeypatch.setattr(policy, "first_delay", lambda *args: 10**6)
+    for without_reuse in (False, True):
+        if without_reuse:
+            monkeypatch.setattr(FastSession, "_reuse", lambda self, stage, h: None)
+        for seed in range(8):
+            instance, event = _case(seed)
+            loose = _run(instance, event, MethodSpec())
+            if loose is None:
+                continue
+            tight = _run(instance, event, replace(MethodSpec(), changes=Changes.MIN))
+            assert tight is not None
+            before = tight[1].stage_plans[0]
+            agents = [*instance.agents, event.join[0]]
+            _, least = brute_force(instance.grid, before, 1, agents, frozenset(before.by_agent), {})
+            assert tight[1].stages[1].changes_optimal is True
+            assert _key(*tight) == least
+    assert taken["reuse"] and taken["kept paths"], taken

@@ -46,8 +46,16 @@ def test_table_2_gains_a_min_row_and_the_report_a_figure(tmp_path: Path) -> None
     assert change_points([]) == {}
     assert "### Fewest changes (`--changes min`)" in text
     assert "| Replan+min | 1 | 7.00 | 0.00 | 0 |" in text
-    assert "changes more paths or plans than a method: none." in text
+    assert "(more paths, or as many paths and more plans): none." in text
     # a method that changes fewer plans at Replan's makespan is named
     recs += [_rec("TG_W0", n, 3, 0) for n in (0, 1)]
     (tmp_path / "results.jsonl").write_text("".join(json.dumps(r) + "\n" for r in recs), encoding="utf-8")
-    assert "than a method: room i1-input5 (TG_W0)" in write_report(tmp_path).read_text()
+    text = write_report(tmp_path).read_text()
+    assert "as many paths and more plans): room i1-input5 (TG_W0)" in text
+    assert "but more plans (the order puts paths first): none." in text
+    # one with more paths but fewer plans is a trade the order does not make: named apart
+    recs = [r for r in recs if r["method"] != "TG_W0"] + [_rec("TC_W0", n, 3, 1) for n in (0, 1)]
+    (tmp_path / "results.jsonl").write_text("".join(json.dumps(r) + "\n" for r in recs), encoding="utf-8")
+    text = write_report(tmp_path).read_text()
+    assert "as many paths and more plans): none." in text
+    assert "(the order puts paths first): room i1-input5 (TC_W0)" in text

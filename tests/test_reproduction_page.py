@@ -198,4 +198,4 @@ def test_page_gives_stage_times_and_the_fewest_changes_check(
     fewest = text.split("## Fewest changes, exp1")[1]
     assert "7.0 s without `--changes min`, 1.5 s with it (0.21x)" in fewest
     assert "| Replan+min | 1 | 1.00 | 0.00 | 1 |" in fewest
-    assert "changes more paths or plans than a method: none." in fewest
+    assert "(more paths, or as many paths and more plans): none." in fewest

@@ -259,8 +259,9 @@ def _total(run: Run, count: str) -> int:
 def changes_summary(runs: dict[tuple[str, str], Run], experiment: str) -> list[str]:
     """The issue's targets for ``--changes min`` (docs/benchmarks.md, "Fewest changes"): the
     total time with and without it, the mean changed plans and paths per D-MAPF stage of each
-    method, and the instances where Replan+min, at Replan's makespan, changes more paths or plans
-    than one of the paper's methods of ``experiment``; empty without ``+min`` runs."""
+    method, and the instances where Replan+min, at Replan's makespan, changes more than one of
+    the paper's methods of ``experiment`` (:func:`against_methods`); empty without ``+min``
+    runs."""
     suffix = changes_suffix(Changes.MIN, 0)
     if not any(m.endswith(suffix) for _, m in runs):
         return []
@@ -275,19 +276,7 @@ def changes_summary(runs: dict[tuple[str, str], Run], experiment: str) -> list[s
             paths = mean(s.path_changes or 0 for s in stages)
             proven = sum(1 for s in stages if s.changes_optimal)
             rows.append([m, str(len(stages)), f"{plans:.2f}", f"{paths:.2f}", str(proven)])
-    worse = []
-    for f in sorted({f for f, _ in runs}):
-        best = runs.get((f, "Replan" + suffix))
-        if best is None or not best.finished:
-            continue
-        last = best.stages[-1]
-        for m in DEFAULT_METHODS[experiment]:
-            other = runs.get((f, m))
-            if other is None or not other.finished or other.stages[-1].makespan != last.makespan:
-                continue
-            if any(_total(other, c) < _total(best, c) for c in ("path_changes", "plan_changes")):
-                info = runs_first(runs, f)
-                worse.append(f"{info.map or info.group} {info.label} ({m})")
+    worse, traded = against_methods(runs, experiment)
     ratio = totals[True] / totals[False] if totals[False] else float("nan")
     return [
         f"Total time (all stages, all runs): {totals[False]:.1f} s without `--changes min`, "
@@ -297,9 +286,41 @@ def changes_summary(runs: dict[tuple[str, str], Run], experiment: str) -> list[s
             ["Method", "D-MAPF stages", "Changed plans / stage", "Changed paths / stage", "Proven"], rows
         ),
         "",
-        "Instances where Replan+min, at Replan's makespan, changes more paths or plans than a method: "
+        "Instances where Replan+min, at Replan's makespan, changes more than a method in the order "
+        "it minimises (more paths, or as many paths and more plans): "
         + (", ".join(worse) if worse else "none."),
+        "",
+        "Instances where Replan+min changes fewer paths than a method at Replan's makespan but more "
+        "plans (the order puts paths first): " + (", ".join(traded) if traded else "none."),
     ]
+
+
+def against_methods(runs: dict[tuple[str, str], Run], experiment: str) -> tuple[list[str], list[str]]:
+    """The (instance, method) pairs of ``experiment``'s methods whose run, at the makespan of
+    Replan+min, changes fewer old agents than Replan+min over all D-MAPF stages: those fewer in
+    the order ``--changes min`` minimises (paths, then plans), and those with more paths but
+    fewer plans (a trade the order does not make)."""
+    suffix = changes_suffix(Changes.MIN, 0)
+    worse: list[str] = []
+    traded: list[str] = []
+    for f in sorted({f for f, _ in runs}):
+        best = runs.get((f, "Replan" + suffix))
+        if best is None or not best.finished:
+            continue
+        last = best.stages[-1]
+        mine = (_total(best, "path_changes"), _total(best, "plan_changes"))
+        for m in DEFAULT_METHODS[experiment]:
+            other = runs.get((f, m))
+            if other is None or not other.finished or other.stages[-1].makespan != last.makespan:
+                continue
+            theirs = (_total(other, "path_changes"), _total(other, "plan_changes"))
+            info = runs_first(runs, f)
+            name = f"{info.map or info.group} {info.label} ({m})"
+            if theirs < mine:
+                worse.append(name)
+            elif theirs[1] < mine[1]:
+                traded.append(name)
+    return worse, traded
 
 
 def runs_first(runs: dict[tuple[str, str], Run], f: str) -> RunInfo:

@@ -3,17 +3,20 @@
 After the horizon search of a stage after an event has found the optimal horizon ``h*``, with the
 makespan objective a kept plan comes first (:func:`kept_plan`: the old agents on their plans
 before the event, the new ones planned around them, no grounding): when it changes nothing it is
-the minimum, proven; else it is the plan to beat if it is better than the search's. Then one more
-attempt grounds a window (the full one when it is small: :func:`changes_window`) at
-``h = h* + slack`` (``--makespan-slack``; 0 by default) and,
-beside its step copy, a copy of the ``changes(s,a,h)`` part of ``encodings/fast.lp`` under the
-same attempt's names. That part counts, against the plan being executed before the event, the
-old agents with a changed path, those with a changed plan and the differing (agent, time)
-positions after ``k``, exactly as :func:`dmapf.metrics.quality` measures them, and minimises
-them lexicographically *below* the objective's own cost (soc or sop, priority 0): the plan stays
-optimal for the objective. With a slack the horizon may exceed ``h*``; then the changes come
-first, the makespan above ``h*`` next (one unit per step, so that a higher makespan is only
-taken when it lowers the changed paths or plans), the cost after it, the positions last.
+the minimum, proven; else it is the plan to beat if it is better than the search's. Then an
+attempt at ``h = h* + slack`` (``--makespan-slack``; 0 by default) adds a copy of the
+``changes(s,a,h)`` part of ``encodings/fast.lp`` under an attempt's names: the search's own
+last attempt when it grounded the full window at ``h*`` (no second grounding), or else a new
+one, grounding the window of the plans that keep every old path (:func:`kept_paths_window`)
+and, when that has none, a window near the best known plan (the full one when it is small:
+:func:`changes_window`), each beside its step copy. That part counts, against the plan being
+executed before the event, the old agents with a changed path, those with a changed plan and
+the differing (agent, time) positions after ``k``, exactly as :func:`dmapf.metrics.quality`
+measures them, and minimises them lexicographically *below* the objective's own cost (soc or
+sop, priority 0): the plan stays optimal for the objective. With a slack the horizon may
+exceed ``h*``; then the changes come first, the makespan above ``h*`` next (one unit per step,
+so that a higher makespan is only taken when it lowers the changed paths or plans), the cost
+after it, the positions last.
 
 The plan before the event, per kind of agent (docs/design.md, "Fewest changes"):
 
@@ -24,7 +27,8 @@ The plan before the event, per kind of agent (docs/design.md, "Fewest changes"):
 
 The minimum is proven (``changes_optimal``) when the kept plan or the attempt changed nothing at
 ``h*`` (nothing is lower), or when clingo's optimisation finished before the deadline on the full
-window (no plan of the method at that horizon is left out). Both share one time limit, about what
+window (no plan of the method at that horizon is left out) or on the window of the kept paths
+when that has a plan (the least changes keep every path then). They share one time limit, about what
 the stage took so far (BUDGET_FACTOR); at it the best plan known answers, unproven.
 """
 
@@ -88,7 +92,9 @@ NEW_CORRIDOR = 2
 BUDGET_FACTOR = 1.0
 BUDGET_FLOOR = 2.0
 # The A* expansions of each try of the kept plan (the prioritized planner's default is 400,000:
-# about a second on experiment 2's maps, half the budget's floor).
+# about a second on experiment 2's maps, half the budget's floor; with 100,000 a first try that
+# fails on room took 0.6-0.8 s, with 30,000 0.1-0.2 s, and the ten random-map stages of i1
+# proved the same five minima).
 KEPT_EXPANSIONS = 30_000
 
 # ground and solve one attempt, with extra parts added to the control (the session's _attempt_at)
@@ -407,10 +413,10 @@ def fewest_changes(
     solver_conf = control.configuration.solver
     assert isinstance(solver_conf, clingo.Configuration)
 
-    def minimise(window: Attempt | None, most: int | None) -> tuple[Status, Fewest | None]:
+    def minimise(window: Attempt | None, most: int | None) -> Fewest | None:
         """Ground ``window`` at ``h`` (None: add to the search's ground window) with the changes
-        part (at most ``most`` changed paths) and optimise; the status, and the best plan found
-        (``proven``: the optimisation finished) when there is one."""
+        part (at most ``most`` changed paths) and optimise; the best plan found (``proven``: the
+        optimisation finished), or None (no plan, or none before the deadline)."""
 
         def extra(n: int) -> list[ctlx.Part]:
             made = list(changes_facts(grid, settings, stage, n, before, h, optimal, most))
@@ -434,10 +440,10 @@ def fewest_changes(
         finally:
             solve_conf.models, solver_conf.opt_strategy = models, strategy
         if status is not Status.OK:
-            return status, None
+            return None
         positions = decode(stage, grid.width, symbols)
         plan = merge(prefix, positions, stage.time)
-        return status, Fewest(plan, makespan_of(stage, positions), not ctlx.expired(deadline))
+        return Fewest(plan, makespan_of(stage, positions), not ctlx.expired(deadline))
 
     def better(fewest: Fewest) -> Fewest | None:
         """``fewest`` unless it is unproven and worse than the best known (a plan of a smaller
@@ -447,7 +453,7 @@ def fewest_changes(
         return best
 
     if reuse is not None and not late:
-        status, fewest = minimise(None, most)
+        fewest = minimise(None, most)
         if fewest is not None:
             return better(fewest)  # the full window: its finished optimisation is the minimum
         if ctlx.expired(deadline):
@@ -457,7 +463,7 @@ def fewest_changes(
         # the minimum, and their window (every delay bound in full) holds them all.
         keeping = kept_paths_window(stage, before, full)
         if keeping is not None:
-            status, fewest = minimise(keeping, 0)
+            fewest = minimise(keeping, 0)
             if fewest is not None:
                 return better(fewest)
             if ctlx.expired(deadline):
@@ -466,7 +472,7 @@ def fewest_changes(
             # the window was too large to start: the smaller one below may fit
     window = changes_window(grid, stage, h, full, best.plan if best else found, before, stay)
     complete = all(d >= full for d in window.delays.values())
-    status, fewest = minimise(window, most)
+    fewest = minimise(window, most)
     if fewest is None:
         return best
     # proven: the optimisation finished on the full window; or it found no change at all at the
