@@ -222,7 +222,8 @@ class FastSession:
         movers = {
             i: departures.Mover(sa.agent.goal, sa.graph.vertex.values()) for i, sa in moving.agents.items()
         }
-        plan = departures.depart_late(self.grid, plan, k, movers, self.settings, self._last_plan)  # tie-break
+        if not ctlx.expired(deadline):  # a tie-break: at a limit the answer comes first
+            plan = departures.depart_late(self.grid, plan, k, movers, self.settings, self._last_plan)
         self._last_plan = plan
         msg = ""
         if self.settings.objective is not Objective.MAKESPAN and (limit_reason or ctlx.expired(deadline)):
@@ -261,6 +262,9 @@ class FastSession:
         refused = ""  # why the first attempt that was not started could not be
         proven = lb - 1
         while (h := search.next()) is not None:
+            if ctlx.expired(deadline):  # before sizing its windows: on large stages that alone
+                # takes 0.3 s a horizon (maze-32-32-2, 120 agents), and refused horizons go on
+                return proven, f"stopped at horizon {h}: the deadline passed"
             full = policy.full_delay(stage, h)  # a delay bound this large cuts nothing
             status = Status.UNSAT
             refusal = ""
