@@ -21,10 +21,9 @@ import json
 import sys
 from collections import defaultdict
 from pathlib import Path
-from statistics import mean
 
 from dmapf.experiments.records import Run, read_results, runs_of
-from dmapf.experiments.report import against_methods
+from dmapf.experiments.report import against_methods, change_means, dmapf_stages
 
 METHODS = ("Replan", "TC_W0", "TC_W2", "TC_W5", "TG_W0", "TG_W2", "TG_W5")
 SAMPLE = "i1-input5"
@@ -67,13 +66,12 @@ def main(folder: str) -> None:
             seconds = []
             for label in (m, m + "+min"):
                 group = [r for key, r in mine.items() if key.endswith(f" {label}")]
-                stages = [s for r in group if r.finished for s in r.stages if s.stage != 0]
+                stages = dmapf_stages(group)
                 if not stages:
                     cells.append("-")
                     seconds.append("-")
                     continue
-                plans = mean(s.plan_changes or 0 for s in stages)
-                paths = mean(s.path_changes or 0 for s in stages)
+                plans, paths, _ = change_means(stages)
                 cells.append(f"{plans:.2f} / {paths:.2f}")
                 seconds.append(f"{sum(s.total_s for r in group for s in r.stages):.0f}")
             proven = [s for key, r in mine.items() if key.endswith(f" {m}+min") for s in r.stages if s.stage]

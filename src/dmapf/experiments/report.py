@@ -270,11 +270,9 @@ def changes_summary(runs: dict[tuple[str, str], Run], experiment: str) -> list[s
     for m in method_order((m for _, m in runs), experiment):
         mine = [run for (_, n), run in runs.items() if n == m]
         totals[suffix in m] += sum(s.total_s for run in mine for s in run.stages)
-        stages = [s for run in mine if run.finished for s in run.stages if s.stage != 0]
+        stages = dmapf_stages(mine)
         if stages:
-            plans = mean(s.plan_changes or 0 for s in stages)
-            paths = mean(s.path_changes or 0 for s in stages)
-            proven = sum(1 for s in stages if s.changes_optimal)
+            plans, paths, proven = change_means(stages)
             rows.append([m, str(len(stages)), f"{plans:.2f}", f"{paths:.2f}", str(proven)])
     worse, traded = against_methods(runs, experiment)
     ratio = totals[True] / totals[False] if totals[False] else float("nan")
@@ -295,6 +293,19 @@ def changes_summary(runs: dict[tuple[str, str], Run], experiment: str) -> list[s
     ]
 
 
+def dmapf_stages(runs: Iterable[Run]) -> list[StageResult]:
+    """The D-MAPF stages (after an event) of the finished ``runs``."""
+    return [s for run in runs if run.finished for s in run.stages if s.stage != 0]
+
+
+def change_means(stages: Sequence[StageResult]) -> tuple[float, float, int]:
+    """The mean changed plans and changed paths per stage of ``stages`` (not empty), and how
+    many have their fewest changes proven."""
+    plans = mean(s.plan_changes or 0 for s in stages)
+    paths = mean(s.path_changes or 0 for s in stages)
+    return plans, paths, sum(1 for s in stages if s.changes_optimal)
+
+
 def against_methods(runs: dict[tuple[str, str], Run], experiment: str) -> tuple[list[str], list[str]]:
     """The (instance, method) pairs of ``experiment``'s methods whose run, at the makespan of
     Replan+min, changes fewer old agents than Replan+min over all D-MAPF stages: those fewer in
@@ -309,13 +320,13 @@ def against_methods(runs: dict[tuple[str, str], Run], experiment: str) -> tuple[
             continue
         last = best.stages[-1]
         mine = (_total(best, "path_changes"), _total(best, "plan_changes"))
+        instance = f"{best.run.map or best.run.group} {best.run.label}"
         for m in DEFAULT_METHODS[experiment]:
             other = runs.get((f, m))
             if other is None or not other.finished or other.stages[-1].makespan != last.makespan:
                 continue
             theirs = (_total(other, "path_changes"), _total(other, "plan_changes"))
-            info = runs_first(runs, f)
-            name = f"{info.map or info.group} {info.label} ({m})"
+            name = f"{instance} ({m})"
             if theirs < mine:
                 worse.append(name)
             elif theirs[1] < mine[1]:

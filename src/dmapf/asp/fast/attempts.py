@@ -102,6 +102,13 @@ class Attempt:
     # plan of the stage, but if they have none at the horizon, the stage has none (a relaxation)
     subset: bool = False
 
+    def cuts_nothing(self, full: int) -> bool:
+        """Whether this is the full window for the delay bound ``full``: no agent left out, no
+        corridor or span, every delay bound at least ``full``."""
+        if self.subset or self.narrow or self.spans:
+            return False
+        return all(d >= full for d in self.delays.values())
+
 
 class HorizonSearch:
     """The least horizon in [lb, cap] with a plan, knowing that a plan at h gives one at h+1

@@ -45,7 +45,7 @@ from clingo import Function, Symbol
 
 from dmapf.asp import control as ctlx
 from dmapf.asp.fast import program
-from dmapf.asp.fast.attempts import Attempt, previous_nodes
+from dmapf.asp.fast.attempts import Attempt, full_delay, previous_nodes
 from dmapf.asp.fast.facts import number
 from dmapf.asp.fast.graphs import Stage, vertex_id, within
 from dmapf.asp.fast.models import Positions, decode, merge
@@ -357,7 +357,6 @@ def fewest_changes(
     optimal: int,
     cap: int,
     slack: int,
-    full: int,
     deadline: float | None,
     stats: SolveStats,
     spent: float = 0.0,
@@ -365,8 +364,7 @@ def fewest_changes(
 ) -> Fewest | None:
     """The plan of stage ``stage`` that changes the fewest old agents (see the module), at most
     ``slack`` steps above the optimal horizon ``optimal``, or None: then the caller keeps
-    ``found``, the plan of its horizon search; ``full``: the delay bound that cuts nothing at
-    ``optimal + slack``.
+    ``found``, the plan of its horizon search.
 
     Makespan objective: first the kept plan (:func:`kept_plan`). When it changes nothing, it is
     the minimum, proven, and no attempt is grounded; else the better of it and ``found`` is the
@@ -386,6 +384,7 @@ def fewest_changes(
     budget = time.monotonic() + max(BUDGET_FLOOR, BUDGET_FACTOR * spent)
     deadline = budget if deadline is None else min(deadline, budget)
     h = min(optimal + slack, cap)
+    full = full_delay(stage, h)  # a delay bound this large cuts nothing
     stay = settings.at_goal is AtGoal.STAY
     late = h > optimal
 
@@ -471,7 +470,7 @@ def fewest_changes(
             # no plan keeps every path (at least one changes, which the attempt below finds), or
             # the window was too large to start: the smaller one below may fit
     window = changes_window(grid, stage, h, full, best.plan if best else found, before, stay)
-    complete = all(d >= full for d in window.delays.values())
+    complete = window.cuts_nothing(full)
     fewest = minimise(window, most)
     if fewest is None:
         return best

@@ -191,7 +191,6 @@ class FastSession:
                 best,
                 cap,
                 self.method.makespan_slack,
-                policy.full_delay(stage, min(best + self.method.makespan_slack, cap)),
                 deadline,
                 stats,
                 time.perf_counter() - started,
@@ -455,10 +454,7 @@ class FastSession:
         if self._found is None:
             return None
         n, at, attempt = self._found
-        full = policy.full_delay(stage, h)
-        if at != h or attempt.narrow or attempt.spans or attempt.subset:
-            return None
-        if set(attempt.delays) != set(stage.agents) or min(attempt.delays.values()) < full:
+        if at != h or not attempt.cuts_nothing(policy.full_delay(stage, h)):
             return None
 
         def solve(
