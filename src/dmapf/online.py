@@ -12,6 +12,7 @@ happen, read the current plan); :func:`run` replays an instance file's events th
 from __future__ import annotations
 
 import logging
+import threading
 import time
 from collections.abc import Callable, Sequence
 from dataclasses import asdict, dataclass, field, fields, replace
@@ -139,14 +140,22 @@ class OnlineRun:
         self._joined: set[AgentId] = set(self._agents)
         self._left: set[AgentId] = set()
         self._stay = instance.settings.at_goal is AtGoal.STAY
+        # answer_now: the lock that keeps the run's state whole for another thread, the stage in
+        # progress (what _record needs of it), and how many of the instance's events were observed
+        self._lock = threading.Lock()
+        self._pending: tuple[int, Plan | None, frozenset[AgentId], int, int] | None = None
+        self._observed = 0
 
     # ---- the live API ---------------------------------------------------------------------------
 
     def start(self, deadline: float | None = None) -> StageRecord:
         """Solve MAPF (stage 0) and start executing at time 0; answer by ``deadline`` (a
         ``time.monotonic()`` value) as well as by the run's limits."""
+        with self._lock:
+            self.session.anytime = None  # (the session sets its own when its stage begins)
+            self._pending = (0, None, frozenset(), len(self.instance.agents), 0)
         outcome = self.session.solve_initial(self._stage_deadline(deadline))
-        return self._record(outcome, 0, None, frozenset(), len(self.instance.agents), 0)
+        return self._record(outcome)
 
     def advance(self, t: int) -> dict[AgentId, Vertex]:
         """Execute the plan up to time ``t``; the positions of the agents present then.
@@ -170,6 +179,14 @@ class OnlineRun:
         """The monitor saw ``event`` at ``event.time``: fix the executed prefix and solve D-MAPF,
         answering by ``deadline`` (a ``time.monotonic()`` value) as well as by the run's limits."""
         stage_deadline = self._stage_deadline(deadline)
+        with self._lock:  # the state changes of the event, whole or not at all for answer_now
+            change = self._change(event, index)
+        outcome = self.session.solve_change(change, stage_deadline)
+        return self._record(outcome)
+
+    def _change(self, event: Event, index: int | None) -> Change:
+        """The event's effects on the run's state, and the change the session solves; the stage
+        in progress from then on (``_pending``)."""
         if self.plan is None or self.status is not Status.OK:
             raise BadInput("no plan is being executed: the previous stage did not succeed")
         k = event.time
@@ -190,12 +207,11 @@ class OnlineRun:
         tunnels, paths = old_agent_restrictions(
             self.method, self.instance.grid, self._blocked, before, old, k, self._tunnels, self._stay
         )
-        change = Change(
+        self.session.anytime = None
+        self._pending = (k, before, old, len(old) + len(event.join), len(event.join))
+        return Change(
             k, event.join, event.leave, self._blocked, prefix, old, tunnels, paths, present, before=before
         )
-        outcome = self.session.solve_change(change, stage_deadline)
-        self.time = k
-        return self._record(outcome, k, before, old, len(old) + len(event.join), len(event.join))
 
     def _stage_deadline(self, deadline: float | None) -> float | None:
         """The earliest of ``deadline``, the run's and the stage's (counted from now)."""
@@ -210,9 +226,46 @@ class OnlineRun:
         for n, event in enumerate(self.instance.events):
             if self.status is not Status.OK:
                 break
+            self._observed = n
             rec = self.observe(event, n)
+            self._observed = n + 1
             if on_stage is not None:
                 on_stage(rec)
+
+    def answer_now(self, why: str) -> RunResult:
+        """The run's answer at once, from another thread, while this one may still be working
+        (inside a clingo grounding, which cannot be interrupted): the stage in progress answers
+        with the best plan its session knows (:class:`dmapf.asp.session.Anytime`, marked not
+        optimal unless its makespan is the proven bound), and an event of the instance not yet
+        observed gets a ``timeout`` record, as at an expired deadline. The run is over then:
+        the lock is kept, so that the working thread blocks before it changes anything else (the
+        caller exits the process: the watchdog of ``dmapf solve --timeout``, dmapf.cli.watchdog)."""
+        self._lock.acquire()
+        if self._pending is not None:
+            anytime = self.session.anytime
+            if anytime is None:  # the stage's session work has not begun
+                lower = self._pending[0]
+                self._record_locked(
+                    StageOutcome(Status.TIMEOUT, None, SolveStats(), message=why, lower_bound=lower)
+                )
+            else:
+                self._record_locked(anytime.outcome(why))
+        events = self.instance.events
+        if self.status is Status.OK and self.plan is not None and self._observed < len(events):
+            k = events[self._observed].time
+            self.stages.append(
+                StageRecord(
+                    stage=len(self.stages),
+                    time=k,
+                    method=self.method.name.value,
+                    label=self.method.label(),
+                    status=Status.TIMEOUT,
+                    message=why,
+                    lower_bound=k,
+                )
+            )
+            self.status, self.message = Status.TIMEOUT, f"stage {len(self.stages) - 1} at time {k}: {why}"
+        return self.result()
 
     def result(self) -> RunResult:
         costs = None
@@ -293,15 +346,16 @@ class OnlineRun:
                     place=f"{where}.leave[{j}]",
                 )
 
-    def _record(
-        self,
-        outcome: StageOutcome,
-        k: int,
-        before: Plan | None,
-        old: frozenset[AgentId],
-        n_agents: int,
-        n_new: int,
-    ) -> StageRecord:
+    def _record(self, outcome: StageOutcome) -> StageRecord:
+        """The stage in progress answered ``outcome``: record it, and execute its plan."""
+        with self._lock:
+            return self._record_locked(outcome)
+
+    def _record_locked(self, outcome: StageOutcome) -> StageRecord:
+        assert self._pending is not None
+        k, before, old, n_agents, n_new = self._pending
+        self._pending = None
+        self.time = k
         rec = StageRecord(
             **asdict(outcome.stats),
             stage=len(self.stages),

@@ -36,7 +36,7 @@ from clingo import Function, Number, Symbol, Tuple_
 
 import dmapf.asp.control as ctl
 from dmapf.asp.limits import Budget
-from dmapf.asp.session import Change, SessionArgs, SolveStats, StageOutcome
+from dmapf.asp.session import Anytime, Change, SessionArgs, SolveStats, StageOutcome
 from dmapf.errors import BadInput, SolverError
 from dmapf.limits import resident_memory
 from dmapf.methods.spec import Changes, MethodName, TunnelImpl
@@ -118,6 +118,7 @@ class PaperSession:
         self._assumptions: list[tuple[Symbol, bool]] = []
         self._last_change: int | None = None  # k of the last change, the k of path_constraints(t,k)
         self._initial_done = False
+        self.anytime: Anytime | None = None  # the stage in progress (the Session protocol)
 
     # --- Session -------------------------------------------------------------------------------
 
@@ -127,6 +128,7 @@ class PaperSession:
         self._initial_done = True
         started = time.perf_counter()
         stats = SolveStats()
+        self.anytime = Anytime(started, stats, lower_bound=0)
         ctl.add_facts(self._control, self._instance_facts())
         self._start = {a.id: 0 for a in self._instance.agents}
         ctl.ground(self._control, [("base", []), ("check", [Number(0)])], stats)
@@ -136,6 +138,7 @@ class PaperSession:
     def solve_change(self, change: Change, deadline: float | None) -> StageOutcome:
         started = time.perf_counter()
         stats = SolveStats()
+        self.anytime = Anytime(started, stats, lower_bound=change.time)
         self._check_change(change)
         k = change.time
         if self._path_query is not None:  # the previous stage's path constraints (k is new)
@@ -194,11 +197,15 @@ class PaperSession:
             status, symbols = ctl.solve(self._control, deadline, stats, self._assumptions)
             if status is Status.OK:
                 self._plan = self._decode(symbols)
+                if self.anytime is not None:
+                    self.anytime.offer(self._plan, self._t)
                 stats.total_s = time.perf_counter() - started
                 t = self._t
                 return StageOutcome(Status.OK, self._plan, stats, makespan=t, optimal=True, lower_bound=t)
             if status is Status.TIMEOUT or ctl.expired(deadline):
                 return self._timeout(stats, started)
+            if self.anytime is not None and status is Status.UNSAT:
+                self.anytime.bound(self._t + 1)
             if self._t >= self._max_horizon:
                 stats.total_s = time.perf_counter() - started
                 return StageOutcome(

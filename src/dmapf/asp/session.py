@@ -8,8 +8,9 @@ whole run: the initial MAPF solve and every D-MAPF stage after it.
 
 from __future__ import annotations
 
+import time
 from collections.abc import Sequence
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from typing import Protocol
 
 from dmapf.methods.spec import MethodSpec
@@ -90,10 +91,50 @@ class Change:
     before: Plan | None = None  # the plan being executed before the change (--changes min)
 
 
+@dataclass
+class Anytime:
+    """What the stage in progress knows so far: its best valid plan and its proven lower bound.
+
+    The session updates it as the stage goes on; another thread may read it at any time, even
+    while the session is inside clingo (a grounding cannot be interrupted), and answer with it
+    (:meth:`dmapf.online.OnlineRun.answer_now`, the watchdog of ``dmapf solve --timeout``)."""
+
+    started: float  # time.perf_counter() when the stage's work began
+    stats: SolveStats
+    lower_bound: int | None = None
+    best: tuple[Plan, int] | None = None  # the plan with the least makespan so far, and that makespan
+
+    def offer(self, plan: Plan, makespan: int) -> None:
+        """A valid plan of the stage: kept if no plan known so far has a smaller makespan (one
+        assignment, so that a reader never sees a plan with another plan's makespan)."""
+        if self.best is None or makespan < self.best[1]:
+            self.best = (plan, makespan)
+
+    def bound(self, lower: int) -> None:
+        """Every makespan below ``lower`` is proven impossible."""
+        self.lower_bound = lower if self.lower_bound is None else max(self.lower_bound, lower)
+
+    def outcome(self, why: str) -> StageOutcome:
+        """The stage's answer now, at a limit reached for the reason ``why``."""
+        stats = replace(self.stats, horizons=list(self.stats.horizons))
+        stats.total_s = time.perf_counter() - self.started
+        best, lower = self.best, self.lower_bound
+        if best is None:
+            return StageOutcome(Status.TIMEOUT, None, stats, message=why, lower_bound=lower)
+        plan, makespan = best
+        optimal = lower is not None and makespan <= lower
+        return StageOutcome(
+            Status.OK, plan, stats, makespan=makespan, message=why, optimal=optimal, lower_bound=lower
+        )
+
+
 class Session(Protocol):
     """One online run's solver: created for an instance, a method and a memory limit, then asked
     stage by stage. By its ``deadline`` (a ``time.monotonic()`` value) a stage returns: with the
-    best plan it knows (``optimal`` says whether it is proven) or, knowing none, ``timeout``."""
+    best plan it knows (``optimal`` says whether it is proven) or, knowing none, ``timeout``.
+    While a stage runs, ``anytime`` says what it knows so far (None before the first stage)."""
+
+    anytime: Anytime | None
 
     def solve_initial(self, deadline: float | None) -> StageOutcome:
         """Solve the MAPF instance (stage 0)."""

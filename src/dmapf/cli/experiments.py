@@ -10,6 +10,7 @@ import click
 from dmapf.cli.app import DIR, FILE, friendly, main, refuse_overwrite
 from dmapf.cli.solve import CHANGES, SLACK, check_slack
 from dmapf.errors import BadInput
+from dmapf.limits import default_memory_limit_mib
 
 if TYPE_CHECKING:  # the commands import what they use when they run, so that `--help` is quick
     from dmapf.model import Instance
@@ -407,3 +408,50 @@ def bench_config_command(
     bases = _tplp_bases(tplp, data_dir, groups)
     for text in configurations_table(bases, comma_list(configurations), timeout):
         click.echo(text)
+
+
+# The cases of issue 12: 20 % more agents than the largest N solved (proven) within 60 s at the
+# last scale measurement (280 / 180 / 100 / 100), on each map's random-1 scenario.
+DEADLINE_CASES = "random-32-32-10=336,random-32-32-20=216,room-32-32-4=120,maze-32-32-2=120"
+
+
+@bench_group.command("deadlines")
+@click.option(
+    "--cases",
+    default=DEADLINE_CASES,
+    show_default=True,
+    help="MAP=N,...: the first N agents of MAP-random-1.scen (MovingAI maps).",
+)
+@click.option("--timeouts", default="10,30", show_default=True, help="The --timeout values, in seconds.")
+@click.option(
+    "--memory-limit",
+    type=click.IntRange(min=1),
+    default=default_memory_limit_mib,
+    show_default="half of the machine's memory",
+    help="The --memory-limit of each command, in MiB.",
+)
+@DATA_DIR
+@friendly
+def bench_deadlines_command(cases: str, timeouts: str, memory_limit: int, data_dir: Path | None) -> None:
+    """`dmapf solve --timeout T` as a user runs it: wall time past the limit, peak memory, the answer."""
+    from dmapf.data import MOVINGAI, benchmark_folder
+    from dmapf.experiments import deadlines
+    from dmapf.experiments.selection import comma_list
+
+    try:
+        limits = [float(t) for t in comma_list(timeouts)]
+        todo = deadlines.parse_cases(cases, limits)
+    except ValueError as exc:
+        raise BadInput(str(exc), source="--cases / --timeouts") from None
+    movingai = benchmark_folder(MOVINGAI, data_dir)
+    for case in todo:
+        if not (movingai / "maps" / f"{case.name}.map").is_file():
+            raise BadInput(f"no MovingAI map {case.name}.map in {movingai / 'maps'}", source="--cases")
+    for text in deadlines.header():
+        click.echo(text)
+    rows = []
+    with deadlines.work_folder() as work:
+        for case in todo:
+            rows.append(deadlines.run_case(case, movingai, Path(work), memory_limit))
+            click.echo(deadlines.line(rows[-1]))
+    click.echo(f"\n{deadlines.summary(rows, memory_limit)}")

@@ -3,26 +3,23 @@
 from __future__ import annotations
 
 import json
+import sys
+import time
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 import click
 
-from dmapf.cli.app import (
-    EXIT_NEGATIVE,
-    FILE,
-    fail,
-    friendly,
-    main,
-    refuse_overwrite,
-)
+from dmapf.cli.app import EXIT_NEGATIVE, EXIT_OK, FILE, friendly, main, refuse_overwrite
+from dmapf.cli.watchdog import Watchdog
 from dmapf.errors import BadInput
-from dmapf.limits import default_memory_limit_mib, time_left
+from dmapf.limits import MIB, default_memory_limit_mib, process_age, time_left
 from dmapf.status import Status
 
 if TYPE_CHECKING:  # the commands import what they use when they run, so that `--help` is quick
     from dmapf.methods.spec import MethodSpec
-    from dmapf.online import StageRecord
+    from dmapf.model import Instance
+    from dmapf.online import OnlineRun, RunResult, StageRecord
 
 # --- solving (dmapf.online, dmapf.asp) -----------------------------------------------------------
 
@@ -166,8 +163,8 @@ def solve_command(
     its limit (the stages solved so far are still printed and written to --stats and --trace),
     2 on bad input.
     """
-    from dmapf.io import dump_plan, load_instance
-    from dmapf.online import run
+    from dmapf.io import load_instance
+    from dmapf.online import OnlineRun
 
     spec = _method_spec(method, tunnel_impl, width, tunnel_metric, changes, slack)
     for p in (output, stats_path):
@@ -177,18 +174,52 @@ def solve_command(
     if trace_dir is not None and not force and any(trace_dir.glob("stage-*.json")):
         raise BadInput("holds stage files already; pass --force to overwrite them", source=str(trace_dir))
     instance = load_instance(instance_path)
+    limit = None if timeout is None else time.monotonic() + max(0.0, timeout - process_age())
+    runner: list[OnlineRun] = []  # the run, once it exists
+
+    def answer_now(why: str) -> int:  # the watchdog's answer, while the run may still be working
+        if not runner:
+            click.echo(f"dmapf: timeout: {why}, before the first stage began", err=True)
+            return EXIT_NEGATIVE
+        return _answer(runner[0].answer_now(why), instance, output, stats_path, trace_dir)
+
+    watchdog = Watchdog(answer_now, limit, memory_limit * MIB).start()
     try:
-        result = run(
-            instance,
-            method=spec,
-            encoding=encoding,
-            timeout=None if timeout is None else time_left(timeout),
-            stage_timeout=stage_timeout,
-            memory_limit_mib=memory_limit,
-            max_horizon=max_horizon,
+        runner.append(
+            OnlineRun(
+                instance,
+                method=spec,
+                encoding=encoding,
+                timeout=None if timeout is None else time_left(timeout),
+                stage_timeout=stage_timeout,
+                memory_limit_mib=memory_limit,
+                max_horizon=max_horizon,
+            )
         )
+        runner[0].start()
+        runner[0].replay()
     except BadInput as exc:  # an event the executed plan cannot honour: name the file it came from
+        watchdog.claim()
         raise exc.located(source=str(instance_path)) from None
+    except BaseException:
+        watchdog.claim()
+        raise
+    watchdog.claim()
+    code = _answer(runner[0].result(), instance, output, stats_path, trace_dir)
+    if code != EXIT_OK:
+        sys.exit(code)
+
+
+def _answer(
+    result: RunResult,
+    instance: Instance,
+    output: Path | None,
+    stats_path: Path | None,
+    trace_dir: Path | None,
+) -> int:
+    """Print the stages and the costs, write the files asked for; the exit code."""
+    from dmapf.io import dump_plan
+
     for rec in result.stages:
         click.echo(_stage_line(rec))
     if stats_path is not None:
@@ -205,12 +236,14 @@ def solve_command(
                 plan_costs(plan, goals, set(instance.timeline.leave_time)),
             )
     if result.plan is None or result.costs is None:
-        fail(f"{result.status.value}: {result.message}", EXIT_NEGATIVE)
+        click.echo(f"dmapf: {result.status.value}: {result.message}", err=True)
+        return EXIT_NEGATIVE
     if output is not None:
         output.parent.mkdir(parents=True, exist_ok=True)
         dump_plan(result.plan, output, result.costs)
     c = result.costs
     click.echo(f"solved: makespan {c.makespan}, soc {c.soc}, sop {c.sop} ({len(result.plan)} agents)")
+    return EXIT_OK
 
 
 @main.command("demo")

@@ -18,7 +18,7 @@ from dmapf.asp.fast.attempts import Attempt, Hint, HorizonSearch
 from dmapf.asp.fast.graphs import Graphs, Stage, StageAgent, home_since, lower_bound
 from dmapf.asp.fast.models import decode, hint_positions, merge
 from dmapf.asp.limits import Budget
-from dmapf.asp.session import Change, SessionArgs, SolveStats, StageOutcome
+from dmapf.asp.session import Anytime, Change, SessionArgs, SolveStats, StageOutcome
 from dmapf.errors import SolverError
 from dmapf.limits import MIB, resident_memory
 from dmapf.methods.spec import Changes
@@ -54,6 +54,7 @@ class FastSession:
         self._attempt = 0  # numbers the step(s,a,h) parts of the whole run
         self._last_plan: Plan | None = None  # the plan of the last stage solved
         self._before: changes.Before | None = None  # --changes min: what the stage compares with
+        self.anytime: Anytime | None = None  # the stage in progress (the Session protocol)
         self.hint_misses = 0  # hints whose window had no plan: a bug (the tests check it stays 0)
         self._base_stats = SolveStats()
         ctlx.load_encodings(self.control, program.ENCODING_PACKAGE, [program.ENCODING_FILE])
@@ -64,6 +65,7 @@ class FastSession:
 
     def solve_initial(self, deadline: float | None) -> StageOutcome:
         started = time.perf_counter()
+        self.anytime = Anytime(started, SolveStats())
         obstacles = self.grid.obstacles
         agents = []
         for a in self.instance.agents:
@@ -77,6 +79,7 @@ class FastSession:
 
     def solve_change(self, change: Change, deadline: float | None) -> StageOutcome:
         started = time.perf_counter()
+        self.anytime = Anytime(started, SolveStats(), lower_bound=change.time)
         k = change.time
         agents: list[StageAgent] = []
         joining = {j.id for j in change.join}
@@ -130,6 +133,7 @@ class FastSession:
         the least horizon solved so far, or the prioritized plan; ``optimal`` says whether its
         makespan is the proven lower bound."""
         stats = SolveStats()
+        anytime = self.anytime = Anytime(started, stats)
         ctl = self.control
         self._release()  # the previous stage's last attempt
         stage = Stage(s, k, {sa.agent.id: sa for sa in agents})
@@ -139,6 +143,7 @@ class FastSession:
             plan = merge(prefix, {}, k)
             return StageOutcome(Status.OK, plan, stats, makespan=k, optimal=True, lower_bound=k)
         lb, why = lower_bound(k, agents)
+        anytime.bound(lb)
         cap = self.max_horizon
         if self.settings.objective is Objective.MAKESPAN and self.settings.bound is not None:
             cap = min(cap, self.settings.bound)
@@ -164,9 +169,11 @@ class FastSession:
             self.grid, self.settings, k, agents, lb, limit, first, self._last_plan, quick, raise_bound
         )
         lb = raised[0]
+        anytime.bound(lb)
         plans: dict[int, Plan] = {}
         if hint is not None:  # a valid plan already, kept in case a limit comes before a better one
             plans[hint.horizon] = merge(prefix, hint_positions(stage, hint), k)
+            anytime.offer(plans[hint.horizon], hint.horizon)
         proven, limit_reason = self._search(stage, prefix, lb, cap, hint, plans, deadline, stats)
         stats.total_s = time.perf_counter() - started
         lower = proven + 1  # every horizon below has no plan
@@ -292,6 +299,8 @@ class FastSession:
                     if missing:  # a broken encoding, never an answer
                         raise SolverError(f"the model has no positions for agents {missing}")
                     plans[h] = merge(prefix, positions, k)
+                    if self.anytime is not None:
+                        self.anytime.offer(plans[h], h)
                 elif status is Status.TIMEOUT:
                     return proven, f"stopped at horizon {h}: the deadline passed"
                 if status is not Status.UNSAT:
@@ -303,6 +312,8 @@ class FastSession:
                 refused = refused or f"stopped at horizon {h}: {refusal}"
             elif status is Status.UNSAT:
                 proven = max(proven, h)
+                if self.anytime is not None:
+                    self.anytime.bound(proven + 1)
             if hint is not None and h == hint.horizon and status is not Status.OK and not refusal:
                 search.cap = cap  # never expected: the hint's window holds a plan
                 self.hint_misses += 1
