@@ -44,9 +44,10 @@ def attempt_at(
     deadline: float | None,
     stats: SolveStats,
     extra: Callable[[int], list[Part]] | None = None,
+    solve_until: Callable[[float], float | None] | None = None,
 ) -> tuple[Status, list[clingo.Symbol]]:
     started, ground = time.perf_counter(), stats.ground_s
-    out = _attempt_at(self, h, attempt, units, deadline, stats, extra)
+    out = _attempt_at(self, h, attempt, units, deadline, stats, extra, solve_until)
     s = self._stage.index if self._stage is not None else "?"
     d = sorted(attempt.delays.values())
     took = time.perf_counter() - started

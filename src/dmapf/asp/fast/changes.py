@@ -81,6 +81,17 @@ CHANGES_MARGIN = 4
 # plan; room, i1-input1: 10 changed plans in 22 s, against 9 in 27 s on the wider window)
 NEW_CORRIDOR = 2
 
+# The window of the kept paths holds the plans that keep every old path, when there are any.
+# With Replan-All, whose changed paths nothing else bounds (tunnels keep old agents near their
+# paths by themselves), that window is not held to the budget below: where the kept plan misses
+# them, those plans take about what the tunnels of width 0 take to find them (a Replan-All stage
+# of half a second on room-32-32-4 beside a window of 120k units: 7 s of grounding, 7 s of
+# solving). Its grounding is started if estimated at most KEPT_PATHS_MAX_S, within the run's
+# limit, and its optimisation may then run KEPT_PATHS_SOLVE_FACTOR times as long as the grounding
+# took (at least the budget's time).
+KEPT_PATHS_MAX_S = 20.0
+KEPT_PATHS_SOLVE_FACTOR = 2.0
+
 # The changes attempt's own time limit: BUDGET_FACTOR times what the stage took to find its
 # optimal makespan (the whole of `--changes any`'s work), at least BUDGET_FLOOR seconds, never
 # past the run's deadline. It covers the kept plan (below) and the attempt's grounding and
@@ -89,7 +100,7 @@ NEW_CORRIDOR = 2
 # On experiment 2's sample a floor of 2 s lets random-32-32-20's quick stages find 1 changed
 # plan where 1 s leaves the kept plan's 5; on room's quick stages the attempt's grounding is
 # then refused at once, and 3 s only starts one that finds nothing better.
-BUDGET_FACTOR = 1.0
+BUDGET_FACTOR = 0.5
 BUDGET_FLOOR = 2.0
 # The A* expansions of each try of the kept plan (the prioritized planner's default is 400,000:
 # about a second on experiment 2's maps, half the budget's floor; with 100,000 a first try that
@@ -97,9 +108,18 @@ BUDGET_FLOOR = 2.0
 # proved the same five minima).
 KEPT_EXPANSIONS = 30_000
 
-# ground and solve one attempt, with extra parts added to the control (the session's _attempt_at)
+# ground and solve one attempt, with extra parts added to the control (the session's _attempt_at),
+# if it fits the time left until the deadline; then solve until that deadline or, when given,
+# the deadline computed from the seconds the grounding took
 SolveAttempt = Callable[
-    [int, Attempt, float | None, SolveStats, Callable[[int], list[ctlx.Part]]],
+    [
+        int,
+        Attempt,
+        float | None,
+        SolveStats,
+        Callable[[int], list[ctlx.Part]],
+        Callable[[float], float | None] | None,
+    ],
     tuple[Status, list[Symbol]],
 ]
 # add extra parts to the search's last attempt, still grounded, and solve it again
@@ -361,6 +381,7 @@ def fewest_changes(
     stats: SolveStats,
     spent: float = 0.0,
     reuse: Reuse | None = None,
+    unbounded: bool = False,
 ) -> Fewest | None:
     """The plan of stage ``stage`` that changes the fewest old agents (see the module), at most
     ``slack`` steps above the optimal horizon ``optimal``, or None: then the caller keeps
@@ -380,7 +401,9 @@ def fewest_changes(
     A plan is returned when its minimum is proven, or else the best known in the order the
     attempts minimise: an attempt's (from a smaller window, or cut short by the deadline or the
     budget: see BUDGET_FACTOR; ``spent`` is what the stage took so far, in seconds), or the
-    kept plan when that is better than both."""
+    kept plan when that is better than both. ``unbounded``: the method bounds no old agent's
+    path (Replan-All), and the window of the kept paths gets its own time (KEPT_PATHS_MAX_S)."""
+    limit = deadline  # the run's own
     budget = time.monotonic() + max(BUDGET_FLOOR, BUDGET_FACTOR * spent)
     deadline = budget if deadline is None else min(deadline, budget)
     h = min(optimal + slack, cap)
@@ -412,10 +435,23 @@ def fewest_changes(
     solver_conf = control.configuration.solver
     assert isinstance(solver_conf, clingo.Configuration)
 
-    def minimise(window: Attempt | None, most: int | None) -> Fewest | None:
+    def minimise(window: Attempt | None, most: int | None, own_time: bool = False) -> Fewest | None:
         """Ground ``window`` at ``h`` (None: add to the search's ground window) with the changes
         part (at most ``most`` changed paths) and optimise; the best plan found (``proven``: the
-        optimisation finished), or None (no plan, or none before the deadline)."""
+        optimisation finished), or None (no plan, or none before the deadline). ``own_time``:
+        the window's time is its own (KEPT_PATHS_MAX_S), not the budget's."""
+        until = [deadline]  # the deadline the solve had
+
+        def solve_until(grounded: float) -> float | None:
+            own = time.monotonic() + KEPT_PATHS_SOLVE_FACTOR * grounded
+            own = own if limit is None else min(limit, own)
+            until[0] = own if deadline is None else max(deadline, own)
+            return until[0]
+
+        start_by = deadline
+        if own_time:
+            start_by = time.monotonic() + KEPT_PATHS_MAX_S
+            start_by = start_by if limit is None else min(limit, start_by)
 
         def extra(n: int) -> list[ctlx.Part]:
             made = list(changes_facts(grid, settings, stage, n, before, h, optimal, most))
@@ -435,14 +471,16 @@ def fewest_changes(
                 assert reuse is not None
                 status, symbols = reuse(deadline, stats, extra)
             else:
-                status, symbols = solve_attempt(h, window, deadline, stats, extra)
+                status, symbols = solve_attempt(
+                    h, window, start_by, stats, extra, solve_until if own_time else None
+                )
         finally:
             solve_conf.models, solver_conf.opt_strategy = models, strategy
         if status is not Status.OK:
             return None
         positions = decode(stage, grid.width, symbols)
         plan = merge(prefix, positions, stage.time)
-        return Fewest(plan, makespan_of(stage, positions), not ctlx.expired(deadline))
+        return Fewest(plan, makespan_of(stage, positions), not ctlx.expired(until[0]))
 
     def better(fewest: Fewest) -> Fewest | None:
         """``fewest`` unless it is unproven and worse than the best known (a plan of a smaller
@@ -462,7 +500,7 @@ def fewest_changes(
         # the minimum, and their window (every delay bound in full) holds them all.
         keeping = kept_paths_window(stage, before, full)
         if keeping is not None:
-            fewest = minimise(keeping, 0)
+            fewest = minimise(keeping, 0, unbounded)
             if fewest is not None:
                 return better(fewest)
             if ctlx.expired(deadline):

@@ -21,7 +21,7 @@ from dmapf.asp.limits import Budget
 from dmapf.asp.session import Anytime, Change, SessionArgs, SolveStats, StageOutcome
 from dmapf.errors import SolverError
 from dmapf.limits import MIB, resident_memory
-from dmapf.methods.spec import Changes
+from dmapf.methods.spec import Changes, MethodName
 from dmapf.model import AgentId, AtGoal, AtStart, Objective, Plan, Vertex
 from dmapf.search import departures
 from dmapf.status import Status
@@ -51,6 +51,10 @@ class FastSession:
         self._query: clingo.Symbol | None = None
         # the live attempt (its query still on) when it found a plan: its number, horizon, window
         self._found: tuple[int, int, Attempt] | None = None
+        # --changes min: an earlier attempt of the stage that found a plan on its full window,
+        # switched off (its query false, not released) while the search decides lower horizons,
+        # kept for the fewest-changes optimisation to switch on again (_reuse); with its query
+        self._kept: tuple[int, int, Attempt, clingo.Symbol] | None = None
         self._attempt = 0  # numbers the step(s,a,h) parts of the whole run
         self._last_plan: Plan | None = None  # the plan of the last stage solved
         self._before: changes.Before | None = None  # --changes min: what the stage compares with
@@ -115,12 +119,32 @@ class FastSession:
         why = "the deadline passed before the stage was set up"
         return StageOutcome(Status.TIMEOUT, None, stats, message=why, lower_bound=k)
 
-    def _release(self) -> None:
-        """Switch the last attempt's copy off for good."""
-        if self._query is not None:
-            self.control.release_external(self._query)
+    def _release(self, keep: bool = False) -> None:
+        """Switch the last attempt's copy off for good; with ``keep``, a copy that found a plan on
+        its stage's full window is only switched off, and kept for :meth:`_reuse` (the one kept
+        before it is released). Without ``keep``, the kept copy is released too."""
+        stage, found, query = self._stage, self._found, self._query
+        if query is not None:
+            if keep and stage is not None and found is not None and self._full(stage, found):
+                self._drop_kept()
+                self.control.assign_external(query, False)
+                self._kept = (*found, query)
+            else:
+                self.control.release_external(query)
             self._query = None
         self._found = None
+        if not keep:
+            self._drop_kept()
+
+    def _drop_kept(self) -> None:
+        if self._kept is not None:
+            self.control.release_external(self._kept[3])
+            self._kept = None
+
+    @staticmethod
+    def _full(stage: Stage, found: tuple[int, int, Attempt]) -> bool:
+        """Whether attempt ``found`` (its number, horizon, window) had the full window of its horizon."""
+        return found[2].cuts_nothing(policy.full_delay(stage, found[1]))
 
     def _solve_stage(
         self, s: int, k: int, agents: list[StageAgent], prefix: Plan, deadline: float | None, started: float
@@ -202,6 +226,7 @@ class FastSession:
                 stats,
                 time.perf_counter() - started,
                 self._reuse(stage, best),
+                self.method.name is MethodName.REPLAN,
             )
             changes_optimal = found is not None and found.proven
             if found is not None:
@@ -398,15 +423,18 @@ class FastSession:
         deadline: float | None,
         stats: SolveStats,
         extra: Callable[[int], list[ctlx.Part]] | None = None,
+        solve_until: Callable[[float], float | None] | None = None,
     ) -> tuple[Status, list[clingo.Symbol]]:
         """The fewest-changes attempt, under the same budget as the search's: one that could
-        overrun the time or memory left is not started (the stage keeps the plan it has)."""
+        overrun the time or memory left is not started (the stage keeps the plan it has).
+        ``solve_until(seconds)``: the solve's deadline once the grounding took ``seconds``
+        (default: ``deadline``)."""
         stage = self._stage
         assert stage is not None
         units = facts.window_size(stage, attempt, h)
         if self.budget.refusal(units, deadline):
             return Status.TIMEOUT, []
-        return self._attempt_at(h, attempt, units, deadline, stats, extra)
+        return self._attempt_at(h, attempt, units, deadline, stats, extra, solve_until)
 
     def _attempt_at(
         self,
@@ -416,14 +444,16 @@ class FastSession:
         deadline: float | None,
         stats: SolveStats,
         extra: Callable[[int], list[ctlx.Part]] | None = None,
+        solve_until: Callable[[float], float | None] | None = None,
     ) -> tuple[Status, list[clingo.Symbol]]:
         """Ground and solve the stage at horizon ``h`` in the window of ``attempt`` (a new copy,
         of ``units`` in size: what it cost teaches the budget); ``extra(n)`` adds more of attempt
-        ``n`` and names the parts to ground with its copy."""
+        ``n`` and names the parts to ground with its copy; ``solve_until(seconds)``: the solve's
+        deadline once the grounding took ``seconds`` (default: ``deadline``)."""
         stage = self._stage
         assert stage is not None
         ctl = self.control
-        self._release()
+        self._release(keep=self._before is not None)
         memory_before, ground_before = resident_memory(), stats.ground_s
         self._attempt += 1
         n = self._attempt
@@ -439,6 +469,8 @@ class FastSession:
         self._query = query
         if h not in stats.horizons:
             stats.horizons.append(h)
+        if solve_until is not None:
+            deadline = solve_until(stats.ground_s - ground_before)
         answer = ctlx.solve(ctl, deadline, stats)
         grounding, grown = stats.ground_s - ground_before, resident_memory() - memory_before
         log.debug(
@@ -458,19 +490,28 @@ class FastSession:
         return answer
 
     def _reuse(self, stage: Stage, h: int) -> changes.Reuse | None:
-        """When the live attempt found the plan at ``h`` on the full window of ``stage`` (every
-        delay bound in full, no corridor, span or subset): a function that grounds more parts of
-        that attempt (``extra(n)``) and solves it again, for the fewest-changes optimisation
-        (asp/fast/changes.py) to add to the ground window instead of grounding it once more."""
-        if self._found is None:
-            return None
-        n, at, attempt = self._found
-        if at != h or not attempt.cuts_nothing(policy.full_delay(stage, h)):
+        """When an attempt found the plan at ``h`` on the full window of ``stage`` (every delay
+        bound in full, no corridor, span or subset) and is still grounded (the live attempt, or
+        the one kept switched off, see :meth:`_release`): a function that grounds more parts of
+        that attempt (``extra(n)``), switches it on and solves it again, for the fewest-changes
+        optimisation (asp/fast/changes.py) to add to the ground window instead of grounding it
+        once more."""
+        if self._found is not None and self._found[1] == h and self._full(stage, self._found):
+            n = self._found[0]
+        elif self._kept is not None and self._kept[1] == h:
+            n = self._kept[0]
+        else:
             return None
 
         def solve(
             deadline: float | None, stats: SolveStats, extra: Callable[[int], list[ctlx.Part]]
         ) -> tuple[Status, list[clingo.Symbol]]:
+            kept = self._kept
+            if kept is not None and kept[0] == n:  # switch the live attempt off, the kept one on
+                if self._query is not None:
+                    self.control.release_external(self._query)
+                self.control.assign_external(kept[3], True)
+                self._query, self._found, self._kept = kept[3], kept[:3], None
             ctlx.ground(self.control, extra(n), stats)
             return ctlx.solve(self.control, deadline, stats)
 
