@@ -390,20 +390,24 @@ def test_the_search_window_is_reused_and_the_kept_paths_window_proves(
     """On the brute-force cases with the kept plan off (it proves most of them by changing
     nothing), the changes optimisation adds to the search's ground window when that was the full
     one (no second grounding of the step part), and otherwise the window of the plans that keep
-    every path proves its minimum when it has a plan: each route is taken on some case, and
-    every result is the brute force's minimum, proven."""
+    every path proves its minimum when it has a plan: each route is taken on some case (the
+    reuse also of an attempt switched off while a lower horizon was decided), and every result
+    is the brute force's minimum, proven."""
     from dataclasses import replace
 
     import dmapf.asp.fast.attempts as policy
     import dmapf.asp.fast.changes as changes
     from dmapf.asp.fast.session import FastSession
 
-    taken: dict[str, int] = {"reuse": 0, "kept paths": 0}
+    taken: dict[str, int] = {"reuse": 0, "kept paths": 0, "switched off": 0}
     reuse, window = FastSession._reuse, changes.kept_paths_window
 
     def spy_reuse(self: FastSession, stage: object, h: int) -> object:
+        live = self._found is not None and self._found[1] == h
         found = reuse(self, stage, h)  # type: ignore[arg-type]
         taken["reuse"] += found is not None
+        # the plan's attempt was switched off while a lower horizon was decided, then on again
+        taken["switched off"] += found is not None and not live
         return found
 
     def spy_window(stage: object, before: object, full: int) -> object:
@@ -421,7 +425,7 @@ def test_the_search_window_is_reused_and_the_kept_paths_window_proves(
     for without_reuse in (False, True):
         if without_reuse:
             monkeypatch.setattr(FastSession, "_reuse", lambda self, stage, h: None)
-        for seed in range(8):
+        for seed in (*range(8), 16, 37):  # 16, 37: a lower horizon decided after the plan
             instance, event = _case(seed)
             loose = _run(instance, event, MethodSpec())
             if loose is None:
@@ -433,4 +437,4 @@ def test_the_search_window_is_reused_and_the_kept_paths_window_proves(
             _, least = brute_force(instance.grid, before, 1, agents, frozenset(before.by_agent), {})
             assert tight[1].stages[1].changes_optimal is True
             assert _key(*tight) == least
-    assert taken["reuse"] and taken["kept paths"], taken
+    assert taken["reuse"] and taken["kept paths"] and taken["switched off"], taken

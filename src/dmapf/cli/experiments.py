@@ -8,9 +8,8 @@ from typing import TYPE_CHECKING
 import click
 
 from dmapf.cli.app import DIR, FILE, friendly, main, refuse_overwrite
-from dmapf.cli.solve import CHANGES, SLACK, check_slack
+from dmapf.cli.solve import CHANGES, SLACK, check_slack, memory_limit_option
 from dmapf.errors import BadInput
-from dmapf.limits import default_memory_limit_mib
 
 if TYPE_CHECKING:  # the commands import what they use when they run, so that `--help` is quick
     from dmapf.model import Instance
@@ -423,13 +422,7 @@ DEADLINE_CASES = "random-32-32-10=336,random-32-32-20=216,room-32-32-4=120,maze-
     help="MAP=N,...: the first N agents of MAP-random-1.scen (MovingAI maps).",
 )
 @click.option("--timeouts", default="10,30", show_default=True, help="The --timeout values, in seconds.")
-@click.option(
-    "--memory-limit",
-    type=click.IntRange(min=1),
-    default=default_memory_limit_mib,
-    show_default="half of the machine's memory",
-    help="The --memory-limit of each command, in MiB.",
-)
+@memory_limit_option("The --memory-limit of each command, in MiB.")
 @DATA_DIR
 @friendly
 def bench_deadlines_command(cases: str, timeouts: str, memory_limit: int, data_dir: Path | None) -> None:

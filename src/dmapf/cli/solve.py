@@ -5,8 +5,9 @@ from __future__ import annotations
 import json
 import sys
 import time
+from collections.abc import Callable
 from pathlib import Path
-from typing import TYPE_CHECKING, Any
+from typing import TYPE_CHECKING, Any, TypeVar
 
 import click
 
@@ -15,6 +16,8 @@ from dmapf.cli.watchdog import Watchdog
 from dmapf.errors import BadInput
 from dmapf.limits import MIB, default_memory_limit_mib, process_age, time_left
 from dmapf.status import Status
+
+F = TypeVar("F", bound=Callable[..., Any])
 
 if TYPE_CHECKING:  # the commands import what they use when they run, so that `--help` is quick
     from dmapf.methods.spec import MethodSpec
@@ -58,6 +61,17 @@ SLACK = click.option(
     show_default=True,
     help="With --changes min: allow up to N steps above the optimal makespan for fewer changes.",
 )
+
+
+def memory_limit_option(help_text: str) -> Callable[[F], F]:
+    """``--memory-limit MIB``, by default half of the machine's memory."""
+    return click.option(
+        "--memory-limit",
+        type=click.IntRange(min=1),
+        default=default_memory_limit_mib,
+        show_default="half of the machine's memory",
+        help=help_text,
+    )
 
 
 def _stage_line(rec: StageRecord) -> str:
@@ -120,13 +134,7 @@ def _write_json(path: Path, data: Any) -> None:
     "the best plan it knows.",
 )
 @click.option("--stage-timeout", type=click.FloatRange(min=0), help="Seconds for each stage.")
-@click.option(
-    "--memory-limit",
-    type=click.IntRange(min=1),
-    default=default_memory_limit_mib,
-    show_default="half of the machine's memory",
-    help="MiB the process may use; a grounding that would exceed it is not started.",
-)
+@memory_limit_option("MiB the process may use; a grounding that would exceed it is not started.")
 @click.option("--max-horizon", type=click.IntRange(min=0), help="Give up beyond this makespan.")
 @click.option("-o", "--output", type=FILE, help="Write the executed trajectory (plan JSON).")
 @click.option("--stats", "stats_path", type=FILE, help="Write one JSON record per stage.")

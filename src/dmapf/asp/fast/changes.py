@@ -28,8 +28,10 @@ The plan before the event, per kind of agent (docs/design.md, "Fewest changes"):
 The minimum is proven (``changes_optimal``) when the kept plan or the attempt changed nothing at
 ``h*`` (nothing is lower), or when clingo's optimisation finished before the deadline on the full
 window (no plan of the method at that horizon is left out) or on the window of the kept paths
-when that has a plan (the least changes keep every path then). They share one time limit, about what
-the stage took so far (BUDGET_FACTOR); at it the best plan known answers, unproven.
+when that has a plan (the least changes keep every path then). They share one time limit, half
+of what the stage took so far (BUDGET_FACTOR); at it the best plan known answers, unproven.
+With Replan-All the window of the kept paths has a time of its own (KEPT_PATHS_MAX_S): nothing
+else keeps its old agents on their paths.
 """
 
 from __future__ import annotations
@@ -94,8 +96,12 @@ KEPT_PATHS_SOLVE_FACTOR = 2.0
 
 # The changes attempt's own time limit: BUDGET_FACTOR times what the stage took to find its
 # optimal makespan (the whole of `--changes any`'s work), at least BUDGET_FLOOR seconds, never
-# past the run's deadline. It covers the kept plan (below) and the attempt's grounding and
-# solving: a grounding the budget cannot afford is not started. At the limit the best plan known
+# past the run's deadline. Half, since Replan-All's window of the kept paths has its own time
+# (above): on experiment 2 the slow stages are the tunnels' of width 0 on room, 10-60 s, whose
+# optimisation, on the search's own window (reused), improves little in its second half
+# (room-i1-input7, TC_W0: 0 / 7 changed paths / plans after 12 s and after 20 s). It covers
+# the kept plan (below) and the attempt's grounding and solving: a grounding the budget cannot
+# afford is not started. At the limit the best plan known
 # is kept (the kept plan, the attempt's best model or the plan found), the minimum unproven.
 # On experiment 2's sample a floor of 2 s lets random-32-32-20's quick stages find 1 changed
 # plan where 1 s leaves the kept plan's 5; on room's quick stages the attempt's grounding is
