@@ -308,6 +308,17 @@ def test_bench_runs_each_encoding_in_a_child_and_keeps_a_refusal() -> None:
     assert "| refused |" in line(rows[1])
 
 
+def test_bench_marks_a_makespan_not_proven_by_its_limit() -> None:
+    from dmapf.experiments.bench import Row, line
+    from dmapf.online import StageRecord
+    from dmapf.status import Status
+
+    cut = StageRecord(stage=0, time=0, status=Status.OK, makespan=5, optimal=False, lower_bound=3)
+    proven = StageRecord(stage=0, time=0, status=Status.OK, makespan=5, optimal=True, lower_bound=5)
+    assert "| - / 5 (not proven, lower bound 3) |" in line(Row("pocket", 2, "Replan", 0, None, cut))
+    assert "| - / 5 |" in line(Row("pocket", 2, "Replan", 0, None, proven))
+
+
 def test_bench_configurations_table() -> None:
     from dmapf.experiments.bench import configurations_table
     from dmapf.model import Agent, Grid, Instance

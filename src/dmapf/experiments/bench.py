@@ -51,7 +51,10 @@ def _cell(r: StageRecord | None) -> str:
 
 
 def _makespan(r: StageRecord | None) -> str:
-    return str(r.makespan) if r is not None and r.status == Status.OK else "-"
+    """The stage's makespan; one not proven optimal (a limit came first) with its lower bound."""
+    if r is None or r.status != Status.OK:
+        return "-"
+    return str(r.makespan) if r.optimal else f"{r.makespan} (not proven, lower bound {r.lower_bound})"
 
 
 def header() -> list[str]:
@@ -167,7 +170,8 @@ def movingai_series(
     map_path: Path, scen_path: Path, *, start: int, step: int, limit: float, stop: int, paper_up_to: int
 ) -> Iterator[Row]:
     """The first N agents of ``scen_path`` on ``map_path``, N = start, start+step, ... until a
-    fast run exceeds ``limit`` seconds or fails (the paper encoding only while N <= paper_up_to)."""
+    fast run exceeds ``limit`` seconds, fails, or answers a plan it could not prove optimal by
+    its limit (the paper encoding only while N <= paper_up_to)."""
     from dmapf.io.movingai import instance_from_scenario
 
     n = start
@@ -181,7 +185,7 @@ def movingai_series(
         row = rows[0]
         yield row
         f = row.fast
-        if f is None or f.status != Status.OK or f.total_s > limit:
+        if f is None or f.status != Status.OK or not f.optimal or f.total_s > limit:
             return
         n += step
 
