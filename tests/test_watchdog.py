@@ -198,3 +198,24 @@ def test_bench_deadlines_refuses_a_malformed_case() -> None:
     )
     assert done.returncode == 2
     assert done.stderr.count("\n") == 1 and "MAP=N" in done.stderr
+
+
+def test_answer_now_during_a_stage_times_out_the_next_event_not_the_same_one() -> None:
+    two = Instance(
+        CORRIDOR.grid,
+        CORRIDOR.agents,
+        events=(CORRIDOR.events[0], Event(6, add_obstacles=((3, 1),))),
+    )
+    runner = OnlineRun(two)
+    runner.start()
+    # the first event's stage solved by its session but not yet recorded: the watchdog came first
+    change = runner._change(two.events[0], 0)
+    runner.session.solve_change(change, None)
+    result = runner.answer_now("the limit")
+    assert [(r.time, r.status) for r in result.stages] == [
+        (0, Status.OK),
+        (2, Status.OK),
+        (6, Status.TIMEOUT),
+    ]
+    assert result.stages[1].message == "the limit"
+    assert validate(Instance(two.grid, two.agents, two.events[:1]), runner.stage_plans[1]).ok

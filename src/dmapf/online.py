@@ -141,7 +141,8 @@ class OnlineRun:
         self._left: set[AgentId] = set()
         self._stay = instance.settings.at_goal is AtGoal.STAY
         # answer_now: the lock that keeps the run's state whole for another thread, the stage in
-        # progress (what _record needs of it), and how many of the instance's events were observed
+        # progress (what _record needs of it), and how many of the instance's events were taken
+        # (replay: observed, or being solved)
         self._lock = threading.Lock()
         self._pending: tuple[int, Plan | None, frozenset[AgentId], int, int] | None = None
         self._observed = 0
@@ -209,6 +210,8 @@ class OnlineRun:
         )
         self.session.anytime = None
         self._pending = (k, before, old, len(old) + len(event.join), len(event.join))
+        if index is not None:  # the instance's events up to this one are taken
+            self._observed = index + 1
         return Change(
             k, event.join, event.leave, self._blocked, prefix, old, tunnels, paths, present, before=before
         )
@@ -226,9 +229,7 @@ class OnlineRun:
         for n, event in enumerate(self.instance.events):
             if self.status is not Status.OK:
                 break
-            self._observed = n
             rec = self.observe(event, n)
-            self._observed = n + 1
             if on_stage is not None:
                 on_stage(rec)
 

@@ -427,6 +427,8 @@ DEADLINE_CASES = "random-32-32-10=336,random-32-32-20=216,room-32-32-4=120,maze-
 @friendly
 def bench_deadlines_command(cases: str, timeouts: str, memory_limit: int, data_dir: Path | None) -> None:
     """`dmapf solve --timeout T` as a user runs it: wall time past the limit, peak memory, the answer."""
+    import tempfile
+
     from dmapf.data import MOVINGAI, benchmark_folder
     from dmapf.experiments import deadlines
     from dmapf.experiments.selection import comma_list
@@ -443,7 +445,7 @@ def bench_deadlines_command(cases: str, timeouts: str, memory_limit: int, data_d
     for text in deadlines.header():
         click.echo(text)
     rows = []
-    with deadlines.work_folder() as work:
+    with tempfile.TemporaryDirectory(prefix="dmapf-deadlines-") as work:
         for case in todo:
             rows.append(deadlines.run_case(case, movingai, Path(work), memory_limit))
             click.echo(deadlines.line(rows[-1]))

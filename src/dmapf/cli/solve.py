@@ -14,7 +14,7 @@ import click
 from dmapf.cli.app import EXIT_NEGATIVE, EXIT_OK, FILE, friendly, main, refuse_overwrite
 from dmapf.cli.watchdog import Watchdog
 from dmapf.errors import BadInput
-from dmapf.limits import MIB, default_memory_limit_mib, process_age, time_left
+from dmapf.limits import MIB, default_memory_limit_mib, time_left
 from dmapf.status import Status
 
 F = TypeVar("F", bound=Callable[..., Any])
@@ -182,7 +182,7 @@ def solve_command(
     if trace_dir is not None and not force and any(trace_dir.glob("stage-*.json")):
         raise BadInput("holds stage files already; pass --force to overwrite them", source=str(trace_dir))
     instance = load_instance(instance_path)
-    limit = None if timeout is None else time.monotonic() + max(0.0, timeout - process_age())
+    limit = None if timeout is None else time.monotonic() + time_left(timeout, reserve=0.0)
     runner: list[OnlineRun] = []  # the run, once it exists
 
     def answer_now(why: str) -> int:  # the watchdog's answer, while the run may still be working

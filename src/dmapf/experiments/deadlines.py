@@ -13,7 +13,6 @@ import json
 import os
 import subprocess
 import sys
-import tempfile
 import time
 from dataclasses import dataclass
 from pathlib import Path
@@ -74,10 +73,8 @@ def run_case(case: Case, movingai: Path, work: Path, memory_limit_mib: int | Non
     child = subprocess.Popen(command, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
     _, status, usage = os.wait4(child.pid, 0)
     wall = time.monotonic() - started
-    child.returncode = os.waitstatus_to_exitcode(status)
-    return Row(
-        case, child.returncode, wall, usage.ru_maxrss * 1024 / MIB, _answer(instance, plan_path, stats_path)
-    )
+    code = child.returncode = os.waitstatus_to_exitcode(status)  # reaped: Popen must not wait again
+    return Row(case, code, wall, usage.ru_maxrss * 1024 / MIB, _answer(instance, plan_path, stats_path))
 
 
 def _answer(instance: Instance, plan_path: Path, stats_path: Path) -> str:
@@ -120,8 +117,3 @@ def summary(rows: list[Row], memory_limit_mib: int) -> str:
         f"{worst:+.2f} s); {valid} of {len(plans)} plans valid; peak memory {peak:.0f} MiB "
         f"(limit {memory_limit_mib} MiB); load average {os.getloadavg()[0]:.1f} at the end."
     )
-
-
-def work_folder() -> tempfile.TemporaryDirectory[str]:
-    """Where the instances, plans and records of one benchmark run are written."""
-    return tempfile.TemporaryDirectory(prefix="dmapf-deadlines-")

@@ -69,7 +69,7 @@ class FastSession:
 
     def solve_initial(self, deadline: float | None) -> StageOutcome:
         started = time.perf_counter()
-        self.anytime = Anytime(started, SolveStats())
+        self.anytime = None  # until the stage's own (_solve_stage)
         obstacles = self.grid.obstacles
         agents = []
         for a in self.instance.agents:
@@ -83,7 +83,7 @@ class FastSession:
 
     def solve_change(self, change: Change, deadline: float | None) -> StageOutcome:
         started = time.perf_counter()
-        self.anytime = Anytime(started, SolveStats(), lower_bound=change.time)
+        self.anytime = None  # until the stage's own (_solve_stage)
         k = change.time
         agents: list[StageAgent] = []
         joining = {j.id for j in change.join}
@@ -157,7 +157,7 @@ class FastSession:
         the least horizon solved so far, or the prioritized plan; ``optimal`` says whether its
         makespan is the proven lower bound."""
         stats = SolveStats()
-        anytime = self.anytime = Anytime(started, stats)
+        anytime = self.anytime = Anytime(started, stats, lower_bound=k)
         ctl = self.control
         self._release()  # the previous stage's last attempt
         stage = Stage(s, k, {sa.agent.id: sa for sa in agents})
