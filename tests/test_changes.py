@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import random
 from collections.abc import Iterator
+from typing import Any
 
 import pytest
 
@@ -390,17 +391,19 @@ def test_the_search_window_is_reused_and_the_kept_paths_window_proves(
     """On the brute-force cases with the kept plan off (it proves most of them by changing
     nothing), the changes optimisation adds to the search's ground window when that was the full
     one (no second grounding of the step part), and otherwise the window of the plans that keep
-    every path proves its minimum when it has a plan: each route is taken on some case (the
-    reuse also of an attempt switched off while a lower horizon was decided), and every result
-    is the brute force's minimum, proven."""
+    every path proves its minimum when it has a plan, often already on the old agents and a few
+    new ones (the others planned around that subset's plan): each route is taken on some case
+    (the reuse also of an attempt switched off while a lower horizon was decided), and every
+    result is the brute force's minimum, proven."""
     from dataclasses import replace
 
     import dmapf.asp.fast.attempts as policy
     import dmapf.asp.fast.changes as changes
     from dmapf.asp.fast.session import FastSession
+    from dmapf.search import prioritized
 
-    taken: dict[str, int] = {"reuse": 0, "kept paths": 0, "switched off": 0}
-    reuse, window = FastSession._reuse, changes.kept_paths_window
+    taken: dict[str, int] = {"reuse": 0, "kept paths": 0, "switched off": 0, "subsets": 0}
+    reuse, window, extend = FastSession._reuse, changes.kept_paths_window, prioritized.extend
 
     def spy_reuse(self: FastSession, stage: object, h: int) -> object:
         live = self._found is not None and self._found[1] == h
@@ -415,9 +418,15 @@ def test_the_search_window_is_reused_and_the_kept_paths_window_proves(
         taken["kept paths"] += found is not None
         return found
 
+    def spy_extend(*args: Any, **kwargs: Any) -> Any:
+        found = extend(*args, **kwargs)
+        taken["subsets"] += found[0] is not None  # a subset's plan extended: the proof
+        return found
+
     monkeypatch.setattr(FastSession, "_reuse", spy_reuse)
     monkeypatch.setattr(changes, "kept_paths_window", spy_window)
-    monkeypatch.setattr(changes, "kept_plan", lambda *args: None)
+    monkeypatch.setattr(prioritized, "extend", spy_extend)
+    monkeypatch.setattr(changes, "kept_plan", lambda *args: [])
     # the search's windows are full ones (no prioritized hint, no narrower first window), so
     # that the window of its plan is there to reuse; then without the reuse
     monkeypatch.setattr(policy, "prioritized_hint", lambda *args: None)

@@ -16,6 +16,7 @@ among them), then the new agents are planned around them.
 
 from __future__ import annotations
 
+import copy
 import heapq
 import random
 import time
@@ -167,6 +168,55 @@ def plan(
                 promoted.append(stuck)
             order = [*promoted, *(w for w in rest if w not in promoted)]
     return best
+
+
+def extend(
+    fixed: Sequence[Walker],
+    others: Sequence[Walker],
+    k: int,
+    limit: int,
+    *,
+    stay: bool,
+    following: bool,
+    budget: int = EXPANSION_BUDGET,
+    deadline: float | None = None,
+    tries: int = 3,
+) -> tuple[dict[int, list[Node]] | None, list[int]]:
+    """A plan that keeps the ``fixed`` walkers on their preferred nodes exactly, the ``others``
+    planned around them by space-time A* (longest first): every walker's nodes and no one stuck;
+    or None and the walkers that found no way: a fixed one whose nodes are not free, or the
+    others that found no path around those before them (a pass goes on without them, so that
+    all of them are known). Those stuck go first among the others in the next pass, at most
+    ``tries`` passes; when they were first already, they are stuck for the fixed walkers' sake."""
+    res = _Reservations(stay, following)
+    out: dict[int, list[Node]] = {}
+    for w in fixed:
+        path = _follow(w, res, k)
+        if path is None:
+            return None, [w.id]
+        res.book([w.vertex.get(n) for n in path], k, w.id)
+        out[w.id] = path
+    order = sorted(others, key=lambda w: (-w.dgoal.get(w.begin, 0), w.id))
+    stuck: list[Walker] = []
+    for _ in range(tries):
+        ours = copy.deepcopy(res)
+        mine = dict(out)
+        stuck = []
+        for w in order:
+            path, used = _astar(w, ours, k, limit, budget, deadline)
+            budget -= used
+            if path is None:
+                stuck.append(w)
+                continue
+            ours.book([w.vertex.get(n) for n in path], k, w.id)
+            mine[w.id] = path
+        if not stuck:
+            return mine, []
+        ids = [w.id for w in stuck]
+        if [w.id for w in order[: len(stuck)]] == ids or budget <= 0 or expired(deadline):
+            break
+        order = [*stuck, *(w for w in order if w.id not in ids)]
+    return None, [w.id for w in stuck]
 
 
 def _orders(walkers: Sequence[Walker], rng: random.Random) -> Iterator[tuple[list[Walker], int]]:

@@ -36,6 +36,7 @@ else keeps its old agents on their paths.
 
 from __future__ import annotations
 
+import logging
 import re
 import time
 from collections.abc import Callable, Collection, Iterator
@@ -48,7 +49,7 @@ from clingo import Function, Symbol
 from dmapf.asp import control as ctlx
 from dmapf.asp.fast import program
 from dmapf.asp.fast.attempts import Attempt, full_delay, previous_nodes
-from dmapf.asp.fast.facts import number
+from dmapf.asp.fast.facts import number, window_size
 from dmapf.asp.fast.graphs import Stage, vertex_id, within
 from dmapf.asp.fast.models import Positions, decode, merge
 from dmapf.asp.session import SolveStats
@@ -58,6 +59,8 @@ from dmapf.metrics import quality
 from dmapf.model import AgentId, AtGoal, Grid, Objective, Plan, Settings, Vertex
 from dmapf.search import prioritized
 from dmapf.status import Status
+
+log = logging.getLogger(__name__)
 
 CHANGES_HEADER = "#program changes(s,a,h)."
 CHANGES_FACTS = ("old", "onpath", "was", "gone", "tail", "prio", "late", "most")  # changes_facts
@@ -113,6 +116,17 @@ BUDGET_FLOOR = 2.0
 # fails on room took 0.6-0.8 s, with 30,000 0.1-0.2 s, and the ten random-map stages of i1
 # proved the same five minima).
 KEPT_EXPANSIONS = 30_000
+# The width of the tunnels around the old paths of a try of the kept plan (kept_plan)
+KEPT_TUNNEL = 2
+
+# The subsets of the window of the kept paths decided first (on_subsets in fewest_changes): at
+# most this many, each with the new agents stuck in the one before, while their units add up to
+# at most this share of the whole window's (random-32-32-10, i1-input4, Replan-All: 0 / 1
+# changed paths / plans, proven, in 3.8 s instead of 13.8 s on the whole window; on room-32-32-4
+# the subsets often grow one agent at a time until the share is spent, and then the whole
+# window decides).
+SUBSET_ROUNDS = 5
+SUBSET_SHARE = 0.5
 
 # ground and solve one attempt, with extra parts added to the control (the session's _attempt_at),
 # if it fits the time left until the deadline; then solve until that deadline or, when given,
@@ -279,31 +293,37 @@ def changes_window(
 
 def kept_plan(
     grid: Grid, settings: Settings, stage: Stage, before: Before, optimal: int, deadline: float | None
-) -> Positions | None:
-    """A plan of the stage with makespan at most ``optimal`` in which the old agents keep their
-    remaining plans where they can, as positions, or None (none found in the planner's budget).
+) -> list[Positions]:
+    """Plans of the stage with makespan at most ``optimal`` in which the old agents keep their
+    remaining plans where they can, as positions (none found in the planner's budget: none).
 
     Prioritized planning (:func:`dmapf.search.prioritized.plan`): each old agent prefers its
     nodes from k on in the plan before the event (as the session's hint does) and goes first;
     the new agents are planned around them by space-time A*, and one that finds no way is
-    promoted before them. Three tries, the first that finds a plan answers: every old agent
-    confined to its old path (retimed at most: no changed path); then free the old agents that
-    block a new agent: one that finds no way among the confined old agents alone frees those
-    whose old plan crosses its own shortest way (planned as if no one else were there); then
-    all of them. Each agent's graph is the method's, so the plan is one of the method. Each try
-    has KEPT_EXPANSIONS A* expansions (the ones of single new agents a tenth of that)."""
+    promoted before them. First every old agent is confined to its old path (retimed at most:
+    no changed path); that plan, if found, is the only one. Else two tries, each plan found is
+    returned (the caller keeps the better): free the old agents that block a new agent (one
+    that finds no way among the confined old agents alone frees those whose old plan crosses its
+    own shortest way, planned as if no one else were there); and confine every old agent to the
+    tunnel of width KEPT_TUNNEL around its old path (room-32-32-4, i2-input1: where no plan
+    keeps every path, the tunnels of width 2 change 14 paths and Replan-All 17). When neither
+    finds one, all of them free. Each agent's graph is the method's, so the plan is one of the
+    method. Each try has KEPT_EXPANSIONS A* expansions (the ones of single new agents a tenth
+    of that)."""
     k = stage.time
     stay, following = settings.at_goal is AtGoal.STAY, settings.following_conflicts
     old = {a for a in stage.agents if a in before.old and a in before.plan.by_agent}
 
-    def walkers(free: Collection[AgentId]) -> list[prioritized.Walker]:
+    def walkers(free: Collection[AgentId], width: int = 0) -> list[prioritized.Walker]:
         out = []
         for i, sa in stage.agents.items():
             preferred = None
             if i in old:
                 preferred = previous_nodes(grid, sa, k, before.plan)
-                if i not in free:  # confined to its old path's cells: retimed at most
-                    narrow = within(sa, frozenset(before.plan.by_agent[i].path).__contains__)
+                if i not in free:  # confined near its old path's cells (on them: retimed at most)
+                    path = before.plan.by_agent[i].path
+                    cells = frozenset(path) if width == 0 else tunnel_vertices(grid, path, width)
+                    narrow = within(sa, cells.__contains__)
                     if narrow.graph.begin in narrow.dgoal:  # else its path must change anyway
                         sa = narrow
             g = sa.graph
@@ -322,7 +342,10 @@ def kept_plan(
 
     confined = walkers(())
     kept = attempt(confined)
-    if kept is None and not prioritized.expired(deadline):
+    if kept is not None:
+        return [kept]
+    found: list[Positions] = []
+    if not prioritized.expired(deadline):
         fixed = [w for w in confined if w.id in old]
         free: set[AgentId] = set()
         for w in confined:
@@ -331,11 +354,13 @@ def kept_plan(
             alone = attempt([w], KEPT_EXPANSIONS // 10)
             if alone is not None:
                 free |= crossing(before.plan, old, alone, k, optimal, stay, following)
-        if free:
-            kept = attempt(walkers(free))
-    if kept is None and not prioritized.expired(deadline):
-        kept = attempt(walkers(old))
-    return kept
+        if free and (kept := attempt(walkers(free))) is not None:
+            found.append(kept)
+    if not prioritized.expired(deadline) and (kept := attempt(walkers((), KEPT_TUNNEL))) is not None:
+        found.append(kept)
+    if not found and not prioritized.expired(deadline) and (kept := attempt(walkers(old))) is not None:
+        found.append(kept)
+    return found
 
 
 def crossing(
@@ -414,7 +439,7 @@ def fewest_changes(
     deadline = budget if deadline is None else min(deadline, budget)
     h = min(optimal + slack, cap)
     full = full_delay(stage, h)  # a delay bound this large cuts nothing
-    stay = settings.at_goal is AtGoal.STAY
+    stay, following = settings.at_goal is AtGoal.STAY, settings.following_conflicts
     late = h > optimal
 
     def key(plan: Plan, makespan: int) -> tuple[int, ...]:
@@ -424,8 +449,7 @@ def fewest_changes(
     best_key = key(found, optimal)
     most = None
     if settings.objective is Objective.MAKESPAN:
-        kept = kept_plan(grid, settings, stage, before, optimal, deadline)
-        if kept is not None:
+        for kept in kept_plan(grid, settings, stage, before, optimal, deadline):
             plan = merge(prefix, kept, stage.time)
             makespan = makespan_of(stage, kept)
             mine = key(plan, makespan)
@@ -440,6 +464,8 @@ def fewest_changes(
     assert isinstance(solve_conf, clingo.Configuration)
     solver_conf = control.configuration.solver
     assert isinstance(solver_conf, clingo.Configuration)
+
+    answered = [Status.OK]  # how the last attempt of minimise ended
 
     def minimise(window: Attempt | None, most: int | None, own_time: bool = False) -> Fewest | None:
         """Ground ``window`` at ``h`` (None: add to the search's ground window) with the changes
@@ -482,6 +508,7 @@ def fewest_changes(
                 )
         finally:
             solve_conf.models, solver_conf.opt_strategy = models, strategy
+        answered[0] = status
         if status is not Status.OK:
             return None
         positions = decode(stage, grid.width, symbols)
@@ -495,6 +522,81 @@ def fewest_changes(
             return fewest
         return best
 
+    def on_subsets(keeping: Attempt, known: Plan) -> tuple[Fewest | None, bool]:
+        """The fewest changes among the plans that change no path, decided on the old agents and
+        some of the new ones (the others left out: a relaxation, whose minimum is at most the
+        stage's). First the new agents whose way in ``known`` crosses an old agent's plan before
+        the event; while the others cannot be planned around the subset's optimal plan, the ones
+        stuck join, at most SUBSET_ROUNDS times and while fewer than a SUBSET_SHARE of the new
+        agents take part. When they can, the whole plan has the subset's measures: the minimum,
+        proven. Returns that plan, or None and whether no plan keeps every path (the subset has
+        none, so the stage has none)."""
+        old = {a for a in stage.agents if a in before.old and a in before.plan.by_agent}
+        new = [a for a in stage.agents if a not in old]
+        members = set(old)
+        allowed = SUBSET_SHARE * window_size(stage, keeping, h)
+        for _ in range(SUBSET_ROUNDS):
+            narrow = {i: cells for i, cells in keeping.narrow.items() if i in members}
+            window = Attempt({i: full for i in members}, narrow, subset=True)
+            allowed -= window_size(stage, window, h)
+            if allowed < 0 or len(members) == len(stage.agents):
+                break
+            fewest = minimise(window, 0, unbounded)
+            log.debug(
+                "stage %d, fewest changes on %d of %d new agents: %s%s",
+                stage.index,
+                len(members - old),
+                len(new),
+                answered[0].value,
+                "" if fewest is None else f", proven {fewest.proven}",
+            )
+            if fewest is None:
+                return None, answered[0] is Status.UNSAT
+            if not fewest.proven:
+                break
+            plan, stuck = extended(fewest.plan, members)
+            if plan is not None:
+                makespan = makespan_of(stage, plan)
+                whole = merge(prefix, plan, stage.time)
+                if key(whole, makespan) == key(fewest.plan, fewest.makespan):
+                    return Fewest(whole, makespan, True), False
+                break
+            log.debug(
+                "stage %d, fewest changes: %d new agents stuck around the subset's plan",
+                stage.index,
+                len(stuck),
+            )
+            members |= stuck
+        return None, False
+
+    def extended(subset: Plan, members: set[AgentId]) -> tuple[Positions | None, set[AgentId]]:
+        """The agents of ``members`` on their plans in ``subset``, the others planned around them
+        (:func:`dmapf.search.prioritized.extend`) as positions; or None and the ones stuck."""
+        k = stage.time
+        fixed: list[prioritized.Walker] = []
+        others: list[prioritized.Walker] = []
+        for i, sa in stage.agents.items():
+            g = sa.graph
+            nodes = previous_nodes(grid, sa, k, subset) if i in members else None
+            w = prioritized.Walker(i, g.begin, g.goal, g.links, g.vertex, sa.dgoal, nodes)
+            (fixed if i in members else others).append(w)
+        paths, stuck = prioritized.extend(
+            fixed,
+            others,
+            stage.time,
+            h,
+            stay=stay,
+            following=following,
+            budget=KEPT_EXPANSIONS,
+            deadline=limit,
+        )
+        if paths is None:
+            return None, set(stuck)
+        k = stage.time
+        return {
+            a: {k + t: stage.agents[a].graph.vertex.get(n) for t, n in enumerate(p)} for a, p in paths.items()
+        }, set()
+
     if reuse is not None and not late:
         fewest = minimise(None, most)
         if fewest is not None:
@@ -505,6 +607,16 @@ def fewest_changes(
         # The changed paths come first: the plans that change no path, if there are any, hold
         # the minimum, and their window (every delay bound in full) holds them all.
         keeping = kept_paths_window(stage, before, full)
+        if keeping is not None and settings.objective is Objective.MAKESPAN:
+            # first on a few of the new agents: often a proof, else the proof that no plan
+            # keeps every path, at a fraction of the grounding
+            fewest, none = on_subsets(keeping, best.plan if best else found)
+            if fewest is not None:
+                return fewest
+            if none:
+                keeping = None
+            elif ctlx.expired(deadline if not unbounded else limit):
+                return best
         if keeping is not None:
             fewest = minimise(keeping, 0, unbounded)
             if fewest is not None:

@@ -484,7 +484,8 @@ class FastSession:
             grown // MIB,
             answer[0].value,
         )
-        self.budget.learn(units, grounding, grown)
+        if not attempt.subset:  # a subset's window is shaped otherwise: it would mislead the rates
+            self.budget.learn(units, grounding, grown)
         if answer[0] is Status.OK:
             self._found = (n, h, attempt)
         return answer
