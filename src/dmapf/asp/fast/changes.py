@@ -25,10 +25,16 @@ The plan before the event, per kind of agent (docs/design.md, "Fewest changes"):
 - an agent that vanished at its goal before the event, or vanishes exactly at ``k``, and an agent
   that leaves at ``k`` are not in the stage: they are no old agents and count in no measure.
 
+Before the whole window of the kept paths, its old agents and a few of the new ones are decided
+(``on_subsets`` in :func:`fewest_changes`: the others left out, a relaxation); when the others can
+be planned around that subset's optimal plan (:func:`dmapf.search.prioritized.extend`), the whole
+plan has the subset's measures, which no plan of the stage can better.
+
 The minimum is proven (``changes_optimal``) when the kept plan or the attempt changed nothing at
 ``h*`` (nothing is lower), or when clingo's optimisation finished before the deadline on the full
-window (no plan of the method at that horizon is left out) or on the window of the kept paths
-when that has a plan (the least changes keep every path then). They share one time limit, half
+window (no plan of the method at that horizon is left out), on the window of the kept paths
+when that has a plan (the least changes keep every path then), or on a subset of it whose plan
+the others could be planned around. They share one time limit, half
 of what the stage took so far (BUDGET_FACTOR); at it the best plan known answers, unproven.
 With Replan-All the window of the kept paths has a time of its own (KEPT_PATHS_MAX_S): nothing
 else keeps its old agents on their paths.
