@@ -57,7 +57,7 @@ from dmapf.asp.fast import program
 from dmapf.asp.fast.attempts import Attempt, full_delay, previous_nodes
 from dmapf.asp.fast.facts import number, window_size
 from dmapf.asp.fast.graphs import Stage, vertex_id, within
-from dmapf.asp.fast.models import Positions, decode, merge
+from dmapf.asp.fast.models import Positions, decode, merge, node_positions
 from dmapf.asp.session import SolveStats
 from dmapf.costs import plan_costs
 from dmapf.methods.tunnels import tunnel_vertices
@@ -170,6 +170,10 @@ class Before:
 
     plan: Plan
     old: frozenset[AgentId]
+
+    def present(self, stage: Stage) -> set[AgentId]:
+        """The old agents of ``stage`` that have a plan before the event."""
+        return {a for a in stage.agents if a in self.old and a in self.plan.by_agent}
 
 
 @dataclass(frozen=True)
@@ -318,7 +322,7 @@ def kept_plan(
     of that)."""
     k = stage.time
     stay, following = settings.at_goal is AtGoal.STAY, settings.following_conflicts
-    old = {a for a in stage.agents if a in before.old and a in before.plan.by_agent}
+    old = before.present(stage)
 
     def walkers(free: Collection[AgentId], width: int = 0) -> list[prioritized.Walker]:
         out = []
@@ -340,11 +344,7 @@ def kept_plan(
         paths = prioritized.plan(
             ws, k, optimal, stay=stay, following=following, target=optimal, budget=budget, deadline=deadline
         )
-        if paths is None:
-            return None
-        return {
-            a: {k + t: stage.agents[a].graph.vertex.get(n) for t, n in enumerate(p)} for a, p in paths.items()
-        }
+        return None if paths is None else node_positions(stage, paths)
 
     confined = walkers(())
     kept = attempt(confined)
@@ -528,16 +528,15 @@ def fewest_changes(
             return fewest
         return best
 
-    def on_subsets(keeping: Attempt, known: Plan) -> tuple[Fewest | None, bool]:
+    def on_subsets(keeping: Attempt) -> tuple[Fewest | None, bool]:
         """The fewest changes among the plans that change no path, decided on the old agents and
         some of the new ones (the others left out: a relaxation, whose minimum is at most the
-        stage's). First the new agents whose way in ``known`` crosses an old agent's plan before
-        the event; while the others cannot be planned around the subset's optimal plan, the ones
-        stuck join, at most SUBSET_ROUNDS times and while fewer than a SUBSET_SHARE of the new
-        agents take part. When they can, the whole plan has the subset's measures: the minimum,
-        proven. Returns that plan, or None and whether no plan keeps every path (the subset has
-        none, so the stage has none)."""
-        old = {a for a in stage.agents if a in before.old and a in before.plan.by_agent}
+        stage's). First no new agent; while the others cannot be planned around the subset's
+        optimal plan, the ones stuck join, at most SUBSET_ROUNDS times and while the subsets'
+        units add up to at most a SUBSET_SHARE of the window's. When they can, the whole plan has
+        the subset's measures: the minimum, proven. Returns that plan, or None and whether no
+        plan keeps every path (the subset has none, so the stage has none)."""
+        old = before.present(stage)
         new = [a for a in stage.agents if a not in old]
         members = set(old)
         allowed = SUBSET_SHARE * window_size(stage, keeping, h)
@@ -587,21 +586,9 @@ def fewest_changes(
             w = prioritized.Walker(i, g.begin, g.goal, g.links, g.vertex, sa.dgoal, nodes)
             (fixed if i in members else others).append(w)
         paths, stuck = prioritized.extend(
-            fixed,
-            others,
-            stage.time,
-            h,
-            stay=stay,
-            following=following,
-            budget=KEPT_EXPANSIONS,
-            deadline=limit,
+            fixed, others, k, h, stay=stay, following=following, budget=KEPT_EXPANSIONS, deadline=limit
         )
-        if paths is None:
-            return None, set(stuck)
-        k = stage.time
-        return {
-            a: {k + t: stage.agents[a].graph.vertex.get(n) for t, n in enumerate(p)} for a, p in paths.items()
-        }, set()
+        return (None, set(stuck)) if paths is None else (node_positions(stage, paths), set())
 
     if reuse is not None and not late:
         fewest = minimise(None, most)
@@ -616,7 +603,7 @@ def fewest_changes(
         if keeping is not None and settings.objective is Objective.MAKESPAN:
             # first on a few of the new agents: often a proof, else the proof that no plan
             # keeps every path, at a fraction of the grounding
-            fewest, none = on_subsets(keeping, best.plan if best else found)
+            fewest, none = on_subsets(keeping)
             if fewest is not None:
                 return fewest
             if none:

@@ -7,6 +7,7 @@ import clingo
 from dmapf.asp.fast.attempts import Hint
 from dmapf.asp.fast.graphs import Stage
 from dmapf.model import AgentId, Plan, Traversal, Vertex
+from dmapf.search.prioritized import Node
 
 Positions = dict[AgentId, dict[int, Vertex | None]]  # agent -> time -> vertex (None: outside)
 
@@ -37,13 +38,18 @@ def decode(stage: Stage, width: int, model: list[clingo.Symbol]) -> Positions:
     return out
 
 
-def hint_positions(stage: Stage, hint: Hint) -> Positions:
-    """The prioritized plan of ``hint`` as positions: each agent's path from the stage's time on."""
+def node_positions(stage: Stage, paths: dict[AgentId, list[Node]]) -> Positions:
+    """Each agent's nodes from the stage's time on (a quick planner's plan) as positions."""
     k = stage.time
     return {
         a: {k + i: stage.agents[a].graph.vertex.get(n) for i, n in enumerate(path)}
-        for a, path in hint.paths.items()
+        for a, path in paths.items()
     }
+
+
+def hint_positions(stage: Stage, hint: Hint) -> Positions:
+    """The prioritized plan of ``hint`` as positions: each agent's path from the stage's time on."""
+    return node_positions(stage, hint.paths)
 
 
 def merge(prefix: Plan, positions: Positions, k: int) -> Plan:
