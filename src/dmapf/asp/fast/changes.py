@@ -99,9 +99,12 @@ NEW_CORRIDOR = 2
 # of half a second on room-32-32-4 beside a window of 120k units: 7 s of grounding, 7 s of
 # solving). Its grounding is started if estimated at most KEPT_PATHS_MAX_S, within the run's
 # limit, and its optimisation may then run KEPT_PATHS_SOLVE_FACTOR times as long as the grounding
-# took (at least the budget's time).
+# took (at least the budget's time). Four: on experiment 1's g5 Instance4 (9 of 10 new agents
+# stuck around the subset's plan, below), the window of 179k units grounds in 12-14 s and the
+# core-guided optimisation finds its first plan (0 / 3 changed paths / plans) after 27-36 s of
+# solving; with twice the grounding it found none, and the stage kept the 22 / 22 of its search.
 KEPT_PATHS_MAX_S = 20.0
-KEPT_PATHS_SOLVE_FACTOR = 2.0
+KEPT_PATHS_SOLVE_FACTOR = 4.0
 
 # The changes attempt's own time limit: BUDGET_FACTOR times what the stage took to find its
 # optimal makespan (the whole of `--changes any`'s work), at least BUDGET_FLOOR seconds, never
