@@ -5,11 +5,12 @@ exactly, the others find their way around them or are named as stuck; every plan
 
 from __future__ import annotations
 
+from dmapf.asp.fast.attempts import walker
 from dmapf.asp.fast.graphs import Graphs, StageAgent
 from dmapf.methods.spec import MethodSpec
 from dmapf.model import Agent, Grid, Instance, Plan, Traversal
 from dmapf.search import prioritized
-from dmapf.search.prioritized import Node, Walker
+from dmapf.search.prioritized import Node
 from dmapf.validate import validate
 
 
@@ -21,11 +22,6 @@ def _grid(rows: list[str]) -> Grid:
 def _agents(inst: Instance) -> list[StageAgent]:
     graphs = Graphs(inst.grid, MethodSpec())
     return [graphs.stage_agent(a, a.start, inst.grid.obstacles, None, None) for a in inst.agents]
-
-
-def _walker(sa: StageAgent, nodes: list[Node] | None = None) -> Walker:
-    g = sa.graph
-    return Walker(sa.agent.id, g.begin, g.goal, g.links, g.vertex, sa.dgoal, nodes)
 
 
 def _nodes(sa: StageAgent, cells: list[tuple[int, int]]) -> list[Node]:
@@ -49,9 +45,7 @@ def test_the_others_step_aside_and_the_fixed_agent_keeps_its_nodes() -> None:
     inst = Instance(_grid(CORRIDOR), (Agent(1, (0, 0), (4, 0)), Agent(2, (4, 0), (0, 0))))
     one, two = _agents(inst)
     fixed = _nodes(one, [(0, 0), (0, 0), (0, 0), (1, 0), (2, 0), (3, 0), (4, 0)])
-    paths, stuck = prioritized.extend(
-        [_walker(one, fixed)], [_walker(two)], 0, 10, stay=True, following=False
-    )
+    paths, stuck = prioritized.extend([walker(one, fixed)], [walker(two)], 0, 10, stay=True, following=False)
     assert stuck == [] and paths is not None
     assert paths[1] == fixed
     assert validate(inst, _plan([one, two], paths)).ok
@@ -62,9 +56,7 @@ def test_an_agent_with_no_way_around_is_named_stuck() -> None:
     inst = Instance(_grid(["....."]), (Agent(1, (0, 0), (4, 0)), Agent(2, (4, 0), (0, 0))))
     one, two = _agents(inst)
     fixed = _nodes(one, [(0, 0), (1, 0), (2, 0), (3, 0), (4, 0)])
-    paths, stuck = prioritized.extend(
-        [_walker(one, fixed)], [_walker(two)], 0, 10, stay=True, following=False
-    )
+    paths, stuck = prioritized.extend([walker(one, fixed)], [walker(two)], 0, 10, stay=True, following=False)
     assert paths is None and stuck == [2]
 
 
@@ -74,7 +66,5 @@ def test_a_fixed_agent_whose_nodes_are_taken_is_named() -> None:
     one, two = _agents(inst)
     a = _nodes(one, [(0, 0), (1, 0), (2, 0)])
     b = _nodes(two, [(4, 0), (3, 0), (2, 0)])
-    paths, stuck = prioritized.extend(
-        [_walker(one, a), _walker(two, b)], [], 0, 10, stay=True, following=False
-    )
+    paths, stuck = prioritized.extend([walker(one, a), walker(two, b)], [], 0, 10, stay=True, following=False)
     assert paths is None and stuck == [2]

@@ -17,13 +17,14 @@ from hypothesis import HealthCheck, assume, given, settings
 from hypothesis import strategies as st
 
 from dmapf.asp.fast import FastSession
+from dmapf.asp.fast.attempts import walker
 from dmapf.asp.fast.graphs import Graphs, StageAgent, lower_bound
 from dmapf.errors import BadInput
 from dmapf.methods.spec import MethodName, MethodSpec, TunnelImpl
 from dmapf.model import Agent, AtGoal, Grid, Instance, Plan, Settings, Traversal, Vertex
 from dmapf.online import OnlineRun
 from dmapf.search import lacam, prioritized
-from dmapf.search.prioritized import Node, Walker
+from dmapf.search.prioritized import Node
 from dmapf.status import Status
 from dmapf.validate import validate
 from test_properties import METHODS, instances
@@ -41,11 +42,6 @@ def _walkers(inst: Instance, tunnels: dict[int, frozenset[Vertex]] | None = None
     return [graphs.stage_agent(a, a.start, obstacles, (tunnels or {}).get(a.id), None) for a in inst.agents]
 
 
-def _walker(sa: StageAgent) -> Walker:
-    g = sa.graph
-    return Walker(sa.agent.id, g.begin, g.goal, g.links, g.vertex, sa.dgoal)
-
-
 def _as_plan(agents: list[StageAgent], paths: dict[int, list[Node]]) -> Plan:
     """The planner's nodes from time 0 as traversals (stage 0: every agent on the grid)."""
     return Plan.of(
@@ -58,7 +54,7 @@ def _plan(
 ) -> Plan | None:
     s = inst.settings
     paths = lacam.plan(
-        [_walker(sa) for sa in agents],
+        [walker(sa) for sa in agents],
         0,
         limit,
         stay=s.at_goal is AtGoal.STAY,

@@ -294,18 +294,7 @@ def prioritized_hint(
     if settings.objective is not Objective.MAKESPAN:
         return None
     started = time.perf_counter()
-    walkers = [
-        prioritized.Walker(
-            sa.agent.id,
-            sa.graph.begin,
-            sa.graph.goal,
-            sa.graph.links,
-            sa.graph.vertex,
-            sa.dgoal,
-            previous_nodes(grid, sa, k, last_plan),
-        )
-        for sa in agents
-    ]
+    walkers = [walker(sa, previous_nodes(grid, sa, k, last_plan)) for sa in agents]
     stay, following = settings.at_goal is AtGoal.STAY, settings.following_conflicts
     paths = prioritized.plan(
         walkers,
@@ -371,6 +360,13 @@ def prioritized_hint(
                 seen[1] = t
         spans[w.id] = [(n, t0 - slack, t1 + slack) for n, (t0, t1) in visits.items()]
     return Hint(horizon, delays, spans, paths)
+
+
+def walker(sa: StageAgent, preferred: list[Node] | None = None) -> prioritized.Walker:
+    """The quick planners' view of stage agent ``sa``: its graph and distances to its goal, and
+    the nodes it prefers to keep to (``preferred``, e.g. :func:`previous_nodes`)."""
+    g = sa.graph
+    return prioritized.Walker(sa.agent.id, g.begin, g.goal, g.links, g.vertex, sa.dgoal, preferred)
 
 
 def previous_nodes(grid: Grid, sa: StageAgent, k: int, last_plan: Plan | None) -> list[Node] | None:

@@ -54,7 +54,7 @@ from clingo import Function, Symbol
 
 from dmapf.asp import control as ctlx
 from dmapf.asp.fast import program
-from dmapf.asp.fast.attempts import Attempt, full_delay, previous_nodes
+from dmapf.asp.fast.attempts import Attempt, full_delay, previous_nodes, walker
 from dmapf.asp.fast.facts import number, window_size
 from dmapf.asp.fast.graphs import Stage, vertex_id, within
 from dmapf.asp.fast.models import Positions, decode, merge, node_positions
@@ -339,8 +339,7 @@ def kept_plan(
                     narrow = within(sa, cells.__contains__)
                     if narrow.graph.begin in narrow.dgoal:  # else its path must change anyway
                         sa = narrow
-            g = sa.graph
-            out.append(prioritized.Walker(i, g.begin, g.goal, g.links, g.vertex, sa.dgoal, preferred))
+            out.append(walker(sa, preferred))
         return out
 
     def attempt(ws: list[prioritized.Walker], budget: int = KEPT_EXPANSIONS) -> Positions | None:
@@ -581,13 +580,10 @@ def fewest_changes(
         """The agents of ``members`` on their plans in ``subset``, the others planned around them
         (:func:`dmapf.search.prioritized.extend`) as positions; or None and the ones stuck."""
         k = stage.time
-        fixed: list[prioritized.Walker] = []
-        others: list[prioritized.Walker] = []
-        for i, sa in stage.agents.items():
-            g = sa.graph
-            nodes = previous_nodes(grid, sa, k, subset) if i in members else None
-            w = prioritized.Walker(i, g.begin, g.goal, g.links, g.vertex, sa.dgoal, nodes)
-            (fixed if i in members else others).append(w)
+        fixed = [
+            walker(sa, previous_nodes(grid, sa, k, subset)) for i, sa in stage.agents.items() if i in members
+        ]
+        others = [walker(sa) for i, sa in stage.agents.items() if i not in members]
         paths, stuck = prioritized.extend(
             fixed, others, k, h, stay=stay, following=following, budget=KEPT_EXPANSIONS, deadline=limit
         )
