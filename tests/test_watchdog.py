@@ -219,3 +219,46 @@ def test_answer_now_during_a_stage_times_out_the_next_event_not_the_same_one() -
     ]
     assert result.stages[1].message == "the limit"
     assert validate(Instance(two.grid, two.agents, two.events[:1]), runner.stage_plans[1]).ok
+
+
+# ---- dmapf bench joins -------------------------------------------------------------------------
+
+
+def test_bench_joins_replans_the_join_and_validates_the_executed_plan() -> None:
+    done = subprocess.run(
+        [
+            sys.executable,
+            "-m",
+            "dmapf",
+            "bench",
+            "joins",
+            "--cases",
+            "room-32-32-4=10",
+            "--methods",
+            "Replan,TC_W0",
+            "--timeout",
+            "60",
+        ],
+        capture_output=True,
+        text=True,
+        timeout=180,
+    )
+    assert done.returncode == 0, done.stderr
+    rows = [line for line in done.stdout.splitlines() if line.startswith("| room-32-32-4 | 10 | 1 at 5 |")]
+    assert [row.split(" | ")[3] for row in rows] == ["Replan", "TC_W0"]
+    for row in rows:
+        cells = row.split(" | ")
+        assert cells[4] == "0" and cells[-1] == "valid |"  # exit 0; the validator's verdict
+        assert "(proven)" in cells[6] and "(proven)" in cells[8]
+    assert "2 of 2 executed plans valid" in done.stdout
+
+
+def test_bench_joins_refuses_a_malformed_case() -> None:
+    done = subprocess.run(
+        [sys.executable, "-m", "dmapf", "bench", "joins", "--cases", "room-32-32-4=x"],
+        capture_output=True,
+        text=True,
+        timeout=60,
+    )
+    assert done.returncode == 2
+    assert done.stderr.count("\n") == 1 and "MAP=N" in done.stderr

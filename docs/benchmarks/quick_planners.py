@@ -3,6 +3,7 @@
 Usage (from the repository root):
 
     .venv/bin/python docs/benchmarks/quick_planners.py hints INSTANCE...
+    .venv/bin/python docs/benchmarks/quick_planners.py after [replan|revise|tg|tc] INSTANCE...
     .venv/bin/python docs/benchmarks/quick_planners.py stages [replan|revise|tg|tc] INSTANCE...
 
 ``hints``: for stage 0 (MAPF) of each instance, the lower bound (largest distance), the
@@ -11,6 +12,13 @@ horizon of each quick planner's plan (``prioritized``: cooperative A*; ``lacam``
 LaCAM's configuration search, ``lacam-latest`` with its other order of priority; the fast
 backend's hint is the earliest of them), with its seconds, all run on every instance, under the
 hint's limit; no clingo. Each plan is validated.
+
+``after``: the quick planners alone on the stages after the events: stage 0 is solved as
+usual, and each later stage's clingo search is skipped (the stage executes the quick plan, so
+only the first event's stage is exactly the real one: experiment 2 has one event). One line per
+such stage, each planner's horizon and seconds; then per map (the file name's first word) how
+often cooperative A* reaches the lower bound, how often PIBT/LaCAM, which runs when it does
+not, reaches the bound or finds an earlier plan, and the seconds each spent.
 
 ``stages``: the whole online run with the fast encoding (``tc`` is TC_W0), one line per stage:
 its lower bound, the hint's horizon and each planner's (``-``: not run, as PIBT/LaCAM is not
@@ -26,6 +34,7 @@ import functools
 import sys
 import time
 from collections.abc import Callable
+from pathlib import Path
 from typing import Any
 
 from dmapf.asp import fast
@@ -139,10 +148,89 @@ def stages(kind: str, path: str) -> None:
         print(f"refused: {exc}")
 
 
+def after(kind: str, paths: list[str]) -> None:
+    """The quick planners on the stages after the events of each of ``paths``, and a summary."""
+    stage: dict[str, Any] = {}  # the hint of the stage in progress: its bound and planners' calls
+    hint_of = policy.prioritized_hint
+
+    def hint(*args: Any, **kwargs: Any) -> Any:
+        raise_bound = args[9] if len(args) > 9 else None
+        stage.update(lb=args[4], calls=[])
+
+        def raised(bound: int) -> int:
+            stage["lb"] = raise_bound(bound) if raise_bound is not None else bound
+            return int(stage["lb"])
+
+        call: Any = hint_of
+        return call(*args[:9], raised if raise_bound is not None else None, **kwargs)
+
+    def timed(name: str, planner: Any) -> Any:
+        def run(walkers: Any, k: int, *args: Any, **kwargs: Any) -> Any:
+            started = time.perf_counter()
+            out = planner(walkers, k, *args, **kwargs)
+            end = None if out is None else k + max((len(p) - 1 for p in out.values()), default=0)
+            if "calls" in stage:  # only those of the hint (the entries kept free call them too)
+                stage["calls"].append((name, time.perf_counter() - started, end))
+            return out
+
+        return run
+
+    search = fast.FastSession._search
+
+    def skipped(self: fast.FastSession, stage_: Any, prefix: Any, lb: int, *args: Any) -> Any:
+        if stage_.index == 0:
+            return search(self, stage_, prefix, lb, *args)
+        return lb - 1, "the search is skipped (quick_planners.py after)"
+
+    policy.prioritized_hint = hint
+    prioritized.plan = timed("prioritized", prioritized.plan)
+    lacam.plan = timed("lacam", lacam.plan)
+    fast.FastSession._search = skipped  # type: ignore[method-assign,assignment]
+    tally: dict[str, dict[str, float]] = {}
+
+    def count(path: str) -> None:
+        calls, lb = stage.pop("calls", None), stage.get("lb")
+        if not calls or lb is None:
+            return
+        (_, a_s, a_end), rest = calls[0], calls[1:]
+        shown = ", ".join(f"{name} {end} ({took:.2f} s)" for name, took, end in calls)
+        print(f"{path}: lower bound {lb}: {shown}", flush=True)
+        t = tally.setdefault(Path(path).name.split("-")[0], {})
+        for key, value in (
+            ("stages", 1),
+            ("A* at the bound", a_end is not None and a_end <= lb),
+            ("A* seconds", a_s),
+            ("LaCAM runs", bool(rest)),
+            ("LaCAM at the bound", any(e is not None and e <= lb for _, _, e in rest)),
+            (
+                "LaCAM earlier than A*",
+                any(e is not None and (a_end is None or e < a_end) for _, _, e in rest),
+            ),
+            ("LaCAM seconds", sum(took for _, took, _ in rest)),
+        ):
+            t[key] = t.get(key, 0) + value
+
+    for path in paths:
+        run = OnlineRun(load_instance(path), method=METHODS[kind])
+        run.start()
+        stage.clear()
+        try:
+            run.replay(functools.partial(lambda path, rec: count(path), path))
+        except BadInput as exc:
+            print(f"{path}: refused: {exc}")
+    for name, t in sorted(tally.items()):
+        shown = (
+            f"{key} {value:.1f}" if "seconds" in key else f"{key} {int(value)}" for key, value in t.items()
+        )
+        print(f"{name}: " + ", ".join(shown))
+
+
 def main(argv: list[str]) -> None:
     if len(argv) >= 2 and argv[0] == "hints":
         for path in argv[1:]:
             hints(path)
+    elif len(argv) >= 3 and argv[0] == "after" and argv[1] in METHODS:
+        after(argv[1], argv[2:])
     elif len(argv) >= 3 and argv[0] == "stages" and argv[1] in METHODS:
         for path in argv[2:]:
             stages(argv[1], path)

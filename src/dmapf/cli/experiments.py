@@ -409,6 +409,17 @@ def bench_config_command(
         click.echo(text)
 
 
+def _movingai_maps(names: list[str], data_dir: Path | None) -> Path:
+    """The MovingAI folder, once each map of ``names`` is known to be in it (BadInput if not)."""
+    from dmapf.data import MOVINGAI, benchmark_folder
+
+    movingai = benchmark_folder(MOVINGAI, data_dir)
+    for name in names:
+        if not (movingai / "maps" / f"{name}.map").is_file():
+            raise BadInput(f"no MovingAI map {name}.map in {movingai / 'maps'}", source="--cases")
+    return movingai
+
+
 # The cases of issue 12: 20 % more agents than the largest N solved (proven) within 60 s at the
 # last scale measurement (280 / 180 / 100 / 100), on each map's random-1 scenario.
 DEADLINE_CASES = "random-32-32-10=336,random-32-32-20=216,room-32-32-4=120,maze-32-32-2=120"
@@ -429,7 +440,6 @@ def bench_deadlines_command(cases: str, timeouts: str, memory_limit: int, data_d
     """`dmapf solve --timeout T` as a user runs it: wall time past the limit, peak memory, the answer."""
     import tempfile
 
-    from dmapf.data import MOVINGAI, benchmark_folder
     from dmapf.experiments import deadlines
     from dmapf.experiments.selection import comma_list
 
@@ -438,10 +448,7 @@ def bench_deadlines_command(cases: str, timeouts: str, memory_limit: int, data_d
         todo = deadlines.parse_cases(cases, limits)
     except ValueError as exc:
         raise BadInput(str(exc), source="--cases / --timeouts") from None
-    movingai = benchmark_folder(MOVINGAI, data_dir)
-    for case in todo:
-        if not (movingai / "maps" / f"{case.name}.map").is_file():
-            raise BadInput(f"no MovingAI map {case.name}.map in {movingai / 'maps'}", source="--cases")
+    movingai = _movingai_maps([case.name for case in todo], data_dir)
     for text in deadlines.header():
         click.echo(text)
     rows = []
@@ -450,3 +457,59 @@ def bench_deadlines_command(cases: str, timeouts: str, memory_limit: int, data_d
             rows.append(deadlines.run_case(case, movingai, Path(work), memory_limit))
             click.echo(deadlines.line(rows[-1]))
     click.echo(f"\n{deadlines.summary(rows, memory_limit)}")
+
+
+# The cases of issue 12: the largest N solved (proven) within 60 s at the last scale measurement
+# (280 / 180 / 100 / 100), on each map's random-1 scenario.
+JOIN_CASES = "random-32-32-10=280,random-32-32-20=180,room-32-32-4=100,maze-32-32-2=100"
+
+
+@bench_group.command("joins")
+@click.option(
+    "--cases",
+    default=JOIN_CASES,
+    show_default=True,
+    help="MAP=N,...: the first N agents of MAP-random-1.scen (MovingAI maps) at stage 0.",
+)
+@click.option(
+    "--share",
+    type=click.FloatRange(min=0, min_open=True),
+    default=0.1,
+    show_default=True,
+    help="The agents joining, as a share of N (at least one): the scenario's next rows.",
+)
+@click.option("--at", "at", type=click.IntRange(min=1), default=5, show_default=True, help="When they join.")
+@click.option("--methods", default="Replan,TC_W0", show_default=True, help="The paper's column names.")
+@click.option(
+    "--timeout",
+    type=click.FloatRange(min=0, min_open=True),
+    default=120.0,
+    show_default=True,
+    help="The --timeout of each command, in seconds.",
+)
+@DATA_DIR
+@friendly
+def bench_joins_command(
+    cases: str, share: float, at: int, methods: str, timeout: float, data_dir: Path | None
+) -> None:
+    """MAPF on the first N agents, then more joining: each method's re-planning time (target 5 s)."""
+    import tempfile
+
+    from dmapf.experiments import joins
+    from dmapf.experiments.selection import method_specs
+
+    try:
+        todo = joins.parse_cases(cases, share, at)
+    except ValueError as exc:
+        raise BadInput(str(exc), source="--cases") from None
+    specs = method_specs(methods)
+    movingai = _movingai_maps([case.name for case in todo], data_dir)
+    for text in joins.header():
+        click.echo(text)
+    rows = []
+    with tempfile.TemporaryDirectory(prefix="dmapf-joins-") as work:
+        for case in todo:
+            for spec in specs:
+                rows.append(joins.run_case(case, spec, movingai, Path(work), timeout))
+                click.echo(joins.line(rows[-1]))
+    click.echo(f"\n{joins.summary(rows)}")

@@ -46,15 +46,20 @@ class Row:
         return self.wall_s - self.case.timeout
 
 
-def parse_cases(text: str, timeouts: list[float]) -> list[Case]:
-    """``NAME=N,...`` and the timeouts: one case each (map, then timeout)."""
-    cases = []
+def map_counts(text: str) -> list[tuple[str, int]]:
+    """``NAME=N,...``: each map's name and number of agents (ValueError for a malformed item)."""
+    out = []
     for item in (t.strip() for t in text.split(",")):
         name, sep, n = item.partition("=")
         if not sep or not n.strip().isdigit() or int(n) < 1:
             raise ValueError(f"{item!r} is not MAP=N with N a positive number of agents")
-        cases += [Case(name.strip(), int(n), t) for t in timeouts]
-    return cases
+        out.append((name.strip(), int(n)))
+    return out
+
+
+def parse_cases(text: str, timeouts: list[float]) -> list[Case]:
+    """``NAME=N,...`` and the timeouts: one case each (map, then timeout)."""
+    return [Case(name, n, t) for name, n in map_counts(text) for t in timeouts]
 
 
 def run_case(case: Case, movingai: Path, work: Path, memory_limit_mib: int | None = None) -> Row:
