@@ -412,11 +412,13 @@ def bench_config_command(
 def _movingai_maps(names: list[str], data_dir: Path | None) -> Path:
     """The MovingAI folder, once each map of ``names`` is known to be in it (BadInput if not)."""
     from dmapf.data import MOVINGAI, benchmark_folder
+    from dmapf.experiments.deadlines import scenario_paths
 
     movingai = benchmark_folder(MOVINGAI, data_dir)
     for name in names:
-        if not (movingai / "maps" / f"{name}.map").is_file():
-            raise BadInput(f"no MovingAI map {name}.map in {movingai / 'maps'}", source="--cases")
+        map_path, _ = scenario_paths(movingai, name)
+        if not map_path.is_file():
+            raise BadInput(f"no MovingAI map {map_path.name} in {map_path.parent}", source="--cases")
     return movingai
 
 

@@ -62,10 +62,14 @@ def parse_cases(text: str, timeouts: list[float]) -> list[Case]:
     return [Case(name, n, t) for name, n in map_counts(text) for t in timeouts]
 
 
+def scenario_paths(movingai: Path, name: str) -> tuple[Path, Path]:
+    """The map ``name`` in the MovingAI folder ``movingai`` and its scenario ``NAME-random-1.scen``."""
+    return movingai / "maps" / f"{name}.map", movingai / "scen" / f"{name}-random-1.scen"
+
+
 def run_case(case: Case, movingai: Path, work: Path, memory_limit_mib: int | None = None) -> Row:
     """Build the case's instance, run the command, check its answer."""
-    map_path = movingai / "maps" / f"{case.name}.map"
-    scen_path = movingai / "scen" / f"{case.name}-random-1.scen"
+    map_path, scen_path = scenario_paths(movingai, case.name)
     stem = work / f"{case.name}-{case.agents}-{case.timeout:g}"
     inst_path, plan_path, stats_path = (stem.with_suffix(s) for s in (".yaml", ".plan.json", ".stats.json"))
     instance = instance_from_scenario(map_path, scen_path, case.agents, inst_path)

@@ -2,11 +2,11 @@
 
 Each case is the first N agents of a MovingAI scenario, solved as MAPF (stage 0), and then the
 next ``ceil(share * N)`` agents of the same scenario joining at time ``at`` (stage 1), each
-waiting outside until its start is free. Each
-method runs it as a user does, ``dmapf solve INSTANCE --method ... --timeout T`` in a child
-process. The row gives both stages' seconds, makespans and whether each was proven optimal,
-and the answer: the executed plan checked by the independent validator. The target (issue 12,
-item 5) is stage 1 under :data:`TARGET_S` seconds with Replan-All and TC_W0.
+waiting outside until its start is free. Each method runs it as a user does,
+``dmapf solve INSTANCE --method ... --timeout T`` in a child process. The row gives both
+stages' seconds, makespans and whether each was proven optimal, and the answer: the executed
+plan checked by the independent validator. The target (issue 12, item 5) is stage 1 under
+:data:`TARGET_S` seconds with Replan-All and TC_W0.
 """
 
 from __future__ import annotations
@@ -20,7 +20,7 @@ from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import Any
 
-from dmapf.experiments.deadlines import map_counts
+from dmapf.experiments.deadlines import map_counts, scenario_paths
 from dmapf.io import dump_instance, instance_from_scenario, load_plan
 from dmapf.methods.spec import MethodName, MethodSpec
 from dmapf.model import AtStart, Event, Instance
@@ -60,8 +60,7 @@ def case_instance(case: Case, movingai: Path, instance_path: Path) -> Instance:
     at ``case.at`` (each with that join time). A joining agent whose start is taken waits outside
     until it is free (``at_start: wait``): in a scenario's busy fleet some always are, and an
     agent appearing there would make the event impossible (docs/semantics.md, section 9)."""
-    map_path = movingai / "maps" / f"{case.name}.map"
-    scen_path = movingai / "scen" / f"{case.name}-random-1.scen"
+    map_path, scen_path = scenario_paths(movingai, case.name)
     whole = instance_from_scenario(map_path, scen_path, case.agents + case.joining, instance_path)
     first, later = whole.agents[: case.agents], whole.agents[case.agents :]
     join = tuple(replace(a, join=case.at) for a in later)
