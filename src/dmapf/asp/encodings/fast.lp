@@ -48,6 +48,20 @@ knil(s,N,M) :- link(s,M,N).
 link(s,p(s,A,I),p(s,A,I)) :- pathnode(s,A,I,_).
 link(s,p(s,A,I),p(s,A,I+1)) :- pathnode(s,A,I,_), pathnode(s,A,I+1,_).
 
+% ---- one window for several horizons: the part ladder(s,a,l) -------------------------------
+% Grounded beside attempt a's full window of a horizon h above l, in a copy renamed like that
+% attempt's step copy (asp/fast/ladder.py). With by(s,a,l) on, every agent is at its goal at l:
+% in stay mode the plans of that window, cut at l, are then exactly the plans of horizon l (an
+% agent at its goal at l waits there in a plan of horizon l; a plan of horizon l waits on to h).
+% So the horizons below h are decided on one ground window, one external each, instead of a
+% window grounded per horizon.
+#program ladder(s,a,l).
+#external by(s,a,l).
+:- by(s,a,l), query(s,a), stay, delay(s,a,A,_), goal(s,A,N), not at(s,a,A,N,l).
+% and no agent on a cell from which its goal is out of reach by l: the window of l's own cells
+% (without it the solver explores the larger window's cells, and finds a plan several times slower)
+:- by(s,a,l), at(s,a,A,N,T), dd(s,A,N,_,G), G > 0, T+G > l.
+
 % ---- fewest changes (--changes min): the part changes(s,a,h) --------------------------------
 % Grounded only beside the full window of the attempt a that minimises the changes of a stage
 % after an event (asp/fast/changes.py), in a copy renamed like that attempt's step copy, so that

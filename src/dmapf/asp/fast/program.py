@@ -40,8 +40,13 @@ def step_program() -> str:
     return encoding_text().split(STEP_HEADER)[1]
 
 
+def renamed_text(text: str, attempt: int) -> str:
+    """``text`` (a part of the encoding) reading and defining attempt ``attempt``'s predicates."""
+    return _ATTEMPT_NAME.sub(lambda m: renamed(m.group(1), attempt) + "(", text)
+
+
 def step_copy(attempt: int) -> str:
     """The step program with attempt ``attempt``'s own predicate names; its plan is shown as at/5."""
-    body = _ATTEMPT_NAME.sub(lambda m: renamed(m.group(1), attempt) + "(", step_program())
+    body = renamed_text(step_program(), attempt)
     at = renamed("at", attempt)
     return f"{body}\n#show at(s,a,A,N,T) : {at}(s,a,A,N,T).\n"

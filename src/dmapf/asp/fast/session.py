@@ -16,6 +16,7 @@ import dmapf.asp.fast.program as program
 from dmapf.asp.fast import entries
 from dmapf.asp.fast.attempts import Attempt, Hint, HorizonSearch
 from dmapf.asp.fast.graphs import Graphs, Stage, StageAgent, home_since, lower_bound
+from dmapf.asp.fast.ladder import LADDER_SPAN, Ladder, cut, worth_a_window
 from dmapf.asp.fast.models import decode, hint_positions, merge
 from dmapf.asp.limits import Budget
 from dmapf.asp.session import Anytime, Change, SessionArgs, SolveStats, StageOutcome
@@ -55,6 +56,9 @@ class FastSession:
         # switched off (its query false, not released) while the search decides lower horizons,
         # kept for the fewest-changes optimisation to switch on again (_reuse); with its query
         self._kept: tuple[int, int, Attempt, clingo.Symbol] | None = None
+        # the full window of a horizon with a plan, on which the stage decides lower horizons
+        # (asp/fast/ladder.py); switched off while other attempts solve, released with the stage
+        self._ladder: Ladder | None = None
         self._attempt = 0  # numbers the step(s,a,h) parts of the whole run
         self._last_plan: Plan | None = None  # the plan of the last stage solved
         self._before: changes.Before | None = None  # --changes min: what the stage compares with
@@ -122,7 +126,10 @@ class FastSession:
     def _release(self, keep: bool = False) -> None:
         """Switch the last attempt's copy off for good; with ``keep``, a copy that found a plan on
         its stage's full window is only switched off, and kept for :meth:`_reuse` (the one kept
-        before it is released). Without ``keep``, the kept copy is released too."""
+        before it is released). Without ``keep``, the kept copy is released too. The ladder is
+        only switched off (:meth:`_drop_ladder` releases it)."""
+        if self._ladder is not None:
+            self._ladder.switch_off(self.control)
         stage, found, query = self._stage, self._found, self._query
         if query is not None:
             if keep and stage is not None and found is not None and self._full(stage, found):
@@ -135,6 +142,11 @@ class FastSession:
         self._found = None
         if not keep:
             self._drop_kept()
+
+    def _drop_ladder(self) -> None:
+        if self._ladder is not None:
+            self._ladder.release(self.control)
+            self._ladder = None
 
     def _drop_kept(self) -> None:
         if self._kept is not None:
@@ -160,6 +172,7 @@ class FastSession:
         anytime = self.anytime = Anytime(started, stats, lower_bound=k)
         ctl = self.control
         self._release()  # the previous stage's last attempt
+        self._drop_ladder()
         stage = Stage(s, k, {sa.agent.id: sa for sa in agents})
         self._stage = stage
         if not agents:
@@ -301,6 +314,10 @@ class FastSession:
             refusal = ""
             proofs = self.settings.objective is Objective.MAKESPAN and h not in stage.undecided
             tries = policy.attempts(h, full, stage, first, hint, self._corridors, proofs)
+            top = self._ladder_top(stage, h, search.lo, plans, deadline)
+            if top is not None and self._ladder is not None and self._ladder.horizon == top:
+                # grounded already: it decides h for a solve, no narrower window is worth more
+                tries = [a for a in tries if a.subset] + tries[-1:]
             for attempt, units in policy.worth_grounding(
                 tries,
                 lambda attempt: facts.window_size(stage, attempt, h),
@@ -311,7 +328,10 @@ class FastSession:
                 refusal = self.budget.refusal(units, deadline) or ""
                 if refusal:  # the attempts after it are larger still
                     break
-                status, symbols = self._attempt_at(h, attempt, units, deadline, stats)
+                if top is not None and attempt is tries[-1]:
+                    status, symbols = self._on_ladder(h, top, deadline, stats)
+                else:
+                    status, symbols = self._attempt_at(h, attempt, units, deadline, stats)
                 if attempt.subset:
                     if status is Status.OK:  # the subset's plan is no plan: undecided, go on
                         status = Status.UNSAT
@@ -319,7 +339,7 @@ class FastSession:
                     if status is Status.UNSAT:  # no plan for some agents: none for all (proven)
                         break
                 if status is Status.OK:
-                    positions = decode(stage, self.grid.width, symbols)
+                    positions = cut(decode(stage, self.grid.width, symbols), h)
                     missing = [sa.agent.id for sa in agents if not positions.get(sa.agent.id)]
                     if missing:  # a broken encoding, never an answer
                         raise SolverError(f"the model has no positions for agents {missing}")
@@ -368,6 +388,81 @@ class FastSession:
                 break
             lb += 1
         return lb
+
+    def _ladder_top(
+        self, stage: Stage, h: int, lo: int, plans: dict[int, Plan], deadline: float | None
+    ) -> int | None:
+        """The horizon at or above ``h`` whose full window is to decide ``h`` (asp/fast/ladder.py),
+        or None for ``h``'s own: the ladder's when one is grounded there; else the search's live
+        or kept full window above ``h`` (grounded already); else, below a horizon with a plan, the
+        window LADDER_SPAN above ``h`` (at most that horizon), when it is worth it
+        (ladder.worth_a_window; the horizons up to ``lo`` are decided) and fits the budget."""
+        settings = self.settings
+        if settings.objective is not Objective.MAKESPAN or settings.at_goal is not AtGoal.STAY:
+            return None
+        if h in plans:
+            return None
+        if self._ladder is not None and self._ladder.horizon >= h:
+            return self._ladder.horizon
+        if self._found is not None and self._found[1] > h and self._full(stage, self._found):
+            return self._found[1]
+        if self._kept is not None and self._kept[1] > h:
+            return self._kept[1]
+        above = [x for x in plans if x > h]
+        if not above:
+            return None
+        top = min(above)
+        high = min(top, h + LADDER_SPAN)
+        high_units, own_units = (facts.window_size(stage, self._full_window(stage, x), x) for x in (high, h))
+        if not worth_a_window(top, lo, high_units, own_units) or self.budget.refusal(high_units, deadline):
+            return None
+        return high
+
+    @staticmethod
+    def _full_window(stage: Stage, h: int) -> Attempt:
+        return Attempt(dict.fromkeys(stage.agents, policy.full_delay(stage, h)))
+
+    def _on_ladder(
+        self, h: int, top: int, deadline: float | None, stats: SolveStats
+    ) -> tuple[Status, list[clingo.Symbol]]:
+        """Decide horizon ``h`` on the full window of ``top``: the ladder's, the search's live or
+        kept attempt there, or a new one grounded now; its rung of ``h`` on."""
+        stage = self._stage
+        assert stage is not None
+        ctl = self.control
+        ladder = self._ladder
+        if ladder is None or ladder.horizon != top:
+            self._drop_ladder()
+            found, kept = self._found, self._kept
+            if found is not None and found[1] == top and self._query is not None and self._full(stage, found):
+                ladder = Ladder(stage.index, found[0], top, self._query)
+                self._query, self._found = None, None
+            elif kept is not None and kept[1] == top:
+                ladder = Ladder(stage.index, kept[0], top, kept[3])
+                self._kept = None
+            else:
+                self._release(keep=self._before is not None)
+                window = self._full_window(stage, top)
+                n, query = self._ground_attempt(top, window, facts.window_size(stage, window, top), stats)
+                ladder = Ladder(stage.index, n, top, query)
+            ladder.add_program(ctl)
+            self._ladder = ladder
+        self._release(keep=self._before is not None)  # the live attempt, if another
+        if h < top:
+            ladder.rung(ctl, h, stats)
+        ladder.switch_on(ctl, h if h < top else None)
+        if h not in stats.horizons:
+            stats.horizons.append(h)
+        answer = ctlx.solve(ctl, deadline, stats)
+        log.debug(
+            "stage %d, horizon %d on the window of attempt %d (horizon %d): %s",
+            stage.index,
+            h,
+            ladder.attempt,
+            top,
+            answer[0].value,
+        )
+        return answer
 
     def _full_window_seconds(self, stage: Stage, lb: int, deadline: float | None) -> float | None:
         """About how long grounding the full window at the lower bound takes (what a quick plan
@@ -452,26 +547,16 @@ class FastSession:
         deadline once the grounding took ``seconds`` (default: ``deadline``)."""
         stage = self._stage
         assert stage is not None
-        ctl = self.control
         self._release(keep=self._before is not None)
         memory_before, ground_before = resident_memory(), stats.ground_s
-        self._attempt += 1
-        n = self._attempt
-        new_facts = facts.distance_facts(stage, attempt) + facts.attempt_facts(self.grid, stage, n, attempt)
-        ctlx.add_facts(ctl, new_facts, stats)
-        name = f"step{n}"
-        ctl.add(name, ["s", "a", "h"], program.step_copy(n))
-        s, a = clingo.Number(stage.index), clingo.Number(n)
-        more = extra(n) if extra is not None else []
-        ctlx.ground(ctl, [(name, [s, a, clingo.Number(h)]), *more], stats)
-        query = clingo.Function("query", [s, a])
-        ctl.assign_external(query, True)
+        n, query = self._ground_attempt(h, attempt, units, stats, extra, learn=False)
+        self.control.assign_external(query, True)
         self._query = query
         if h not in stats.horizons:
             stats.horizons.append(h)
         if solve_until is not None:
             deadline = solve_until(stats.ground_s - ground_before)
-        answer = ctlx.solve(ctl, deadline, stats)
+        answer = ctlx.solve(self.control, deadline, stats)
         grounding, grown = stats.ground_s - ground_before, resident_memory() - memory_before
         log.debug(
             "stage %d, attempt %d at horizon %d%s: %d units, grounding %.3f s, memory %+d MiB: %s",
@@ -490,6 +575,44 @@ class FastSession:
             self._found = (n, h, attempt)
         return answer
 
+    def _ground_attempt(
+        self,
+        h: int,
+        attempt: Attempt,
+        units: int,
+        stats: SolveStats,
+        extra: Callable[[int], list[ctlx.Part]] | None = None,
+        learn: bool = True,
+    ) -> tuple[int, clingo.Symbol]:
+        """Ground a new copy of the step program at horizon ``h`` in the window of ``attempt``
+        (``units`` in size; with ``learn``, what it cost teaches the budget), switched off: its
+        number and its ``query`` external."""
+        stage = self._stage
+        assert stage is not None
+        ctl = self.control
+        memory_before, ground_before = resident_memory(), stats.ground_s
+        self._attempt += 1
+        n = self._attempt
+        new_facts = facts.distance_facts(stage, attempt) + facts.attempt_facts(self.grid, stage, n, attempt)
+        ctlx.add_facts(ctl, new_facts, stats)
+        name = f"step{n}"
+        ctl.add(name, ["s", "a", "h"], program.step_copy(n))
+        s, a = clingo.Number(stage.index), clingo.Number(n)
+        more = extra(n) if extra is not None else []
+        ctlx.ground(ctl, [(name, [s, a, clingo.Number(h)]), *more], stats)
+        if learn and not attempt.subset:
+            grounding, grown = stats.ground_s - ground_before, resident_memory() - memory_before
+            log.debug(
+                "stage %d, attempt %d at horizon %d grounded: %d units, %.3f s",
+                stage.index,
+                n,
+                h,
+                units,
+                grounding,
+            )
+            self.budget.learn(units, grounding, grown)
+        return n, clingo.Function("query", [s, a])
+
     def _reuse(self, stage: Stage, h: int) -> changes.Reuse | None:
         """When an attempt found the plan at ``h`` on the full window of ``stage`` (every delay
         bound in full, no corridor, span or subset) and is still grounded (the live attempt, or
@@ -501,12 +624,20 @@ class FastSession:
             n = self._found[0]
         elif self._kept is not None and self._kept[1] == h:
             n = self._kept[0]
+        elif self._ladder is not None and self._ladder.horizon == h:
+            n = self._ladder.attempt
         else:
             return None
 
         def solve(
             deadline: float | None, stats: SolveStats, extra: Callable[[int], list[ctlx.Part]]
         ) -> tuple[Status, list[clingo.Symbol]]:
+            ladder = self._ladder
+            if ladder is not None and ladder.attempt == n:  # the ladder's window, every rung off
+                self._release(keep=True)
+                ladder.switch_on(self.control, None)
+                ctlx.ground(self.control, extra(n), stats)
+                return ctlx.solve(self.control, deadline, stats)
             kept = self._kept
             if kept is not None and kept[0] == n:  # switch the live attempt off, the kept one on
                 if self._query is not None:
