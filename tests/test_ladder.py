@@ -27,7 +27,7 @@ from dmapf.asp.fast.models import decode, merge
 from dmapf.asp.session import SolveStats
 from dmapf.errors import BadInput
 from dmapf.io.movingai import grid_from_rows
-from dmapf.methods.spec import MethodName, MethodSpec, TunnelImpl
+from dmapf.methods.spec import Changes, MethodName, MethodSpec, TunnelImpl
 from dmapf.model import AtGoal, Instance, Plan
 from dmapf.status import Status
 from dmapf.validate import validate
@@ -53,6 +53,11 @@ EXAMPLES = settings(
 def _stay(inst: Instance) -> Instance:
     assume(inst.settings.at_goal is AtGoal.STAY)
     return inst
+
+
+def _no_ladder(*_: Any) -> None:
+    """FastSession._ladder_top for runs without the ladder: every horizon on its own window."""
+    return None
 
 
 def _checking_search(inst: Instance, checked: list[tuple[int, int, Status]]) -> Any:
@@ -103,25 +108,25 @@ def test_a_rung_answers_as_the_horizons_own_window(inst: Instance) -> None:
     assert checked  # every run decides stage 0's lower bound both ways at least
 
 
+# with --changes min, the fewest-changes attempt adds its part to the ladder's window when the
+# plan is at the ladder's own horizon (FastSession._reuse)
+RUN_METHODS = [*METHODS, MethodSpec(MethodName.REPLAN, changes=Changes.MIN)]
+
+
 @EXAMPLES
 @given(instances())
 def test_runs_on_the_ladder_keep_their_makespans(inst: Instance) -> None:
     inst = _stay(inst)
-    without = {m: _run(inst, m) for m in METHODS}
-    used: list[int] = []
-    on_ladder = FastSession._on_ladder
-
-    def counted(session: FastSession, h: int, top: int, *rest: Any) -> Any:
-        used.append(top - h)
-        return on_ladder(session, h, top, *rest)
-
+    with pytest.MonkeyPatch.context() as mp:
+        mp.setattr(FastSession, "_ladder_top", _no_ladder)
+        without = {m: _run(inst, m) for m in RUN_METHODS}
     with pytest.MonkeyPatch.context() as mp:
         # a window at the least horizon with a plan, whenever one is known above the horizon
+        mp.setattr(fast_session, "few_decided", lambda *_: True)
         mp.setattr(fast_session, "worth_a_window", lambda *_: True)
         mp.setattr(fast_session, "LADDER_SPAN", 100)
-        mp.setattr(FastSession, "_on_ladder", counted)
-        with_ladder = {m: _run(inst, m) for m in METHODS}
-    for m in METHODS:
+        with_ladder = {m: _run(inst, m) for m in RUN_METHODS}
+    for m in RUN_METHODS:
         a, b = without[m], with_ladder[m]
         assert a.status is b.status, m.label()
         assert [r.makespan for r in a.stages] == [r.makespan for r in b.stages], m.label()
@@ -145,7 +150,11 @@ def test_the_search_decides_horizons_on_the_ladder() -> None:
 
     with pytest.MonkeyPatch.context() as mp:
         mp.setattr(policy, "prioritized_hint", lambda *_, **__: None)
+        mp.setattr(FastSession, "_ladder_top", _no_ladder)
         without = _run(inst, method)
+        mp.undo()
+        mp.setattr(policy, "prioritized_hint", lambda *_, **__: None)
+        mp.setattr(fast_session, "few_decided", lambda *_: True)
         mp.setattr(fast_session, "worth_a_window", lambda *_: True)
         mp.setattr(FastSession, "_on_ladder", counted)
         with_ladder = _run(inst, method)

@@ -8,7 +8,9 @@ Runs the online framework on INSTANCE with the fast encoding and prints, for eve
 prioritized plan's horizon (the hint; ``None`` when it found no plan) and the time it took, then
 one line per attempt: its horizon, the range of its per-agent delay bounds, how many agents are
 kept in corridors or on the hint's spans, the answer, and the attempt's grounding and total
-seconds. It wraps :meth:`dmapf.asp.fast.FastSession._attempt_at` and
+seconds; and one line per horizon decided on the ladder (asp/fast/ladder.py): the ladder's
+horizon, whether its window was grounded for it, the answer and the seconds. It wraps
+:meth:`dmapf.asp.fast.FastSession._attempt_at`, ``_on_ladder`` and
 :func:`dmapf.asp.fast.attempts.prioritized_hint` to time them and changes nothing else.
 """
 
@@ -32,7 +34,7 @@ from dmapf.model import Grid, Plan, Settings
 from dmapf.online import OnlineRun, StageRecord
 from dmapf.status import Status
 
-_attempt_at = FastSession._attempt_at
+_attempt_at, _on_ladder = FastSession._attempt_at, FastSession._on_ladder
 _prioritized_hint = policy.prioritized_hint
 
 
@@ -54,6 +56,20 @@ def attempt_at(
     print(
         f"  stage {s} h={h} delays {d[0]}..{d[-1]} corridors {len(attempt.narrow)} spans {len(attempt.spans)}"
         f" ({units} units) -> {out[0].value}, ground {stats.ground_s - ground:.2f} s, total {took:.2f} s"
+    )
+    return out
+
+
+def on_ladder(
+    self: FastSession, h: int, top: int, deadline: float | None, stats: SolveStats
+) -> tuple[Status, list[clingo.Symbol]]:
+    started, ground, before = time.perf_counter(), stats.ground_s, self._attempt
+    out = _on_ladder(self, h, top, deadline, stats)
+    s = self._stage.index if self._stage is not None else "?"
+    new = " (its window grounded now)" if self._attempt > before else ""
+    print(
+        f"  stage {s} h={h} on the ladder at {top}{new} -> {out[0].value},"
+        f" ground {stats.ground_s - ground:.2f} s, total {time.perf_counter() - started:.2f} s"
     )
     return out
 
@@ -89,6 +105,7 @@ def main(argv: list[str]) -> None:
         "tc": MethodSpec(MethodName.TUNNELS, TunnelImpl.TC, width),
     }[kind]
     FastSession._attempt_at = attempt_at  # type: ignore[method-assign]
+    FastSession._on_ladder = on_ladder  # type: ignore[method-assign]
     policy.prioritized_hint = prioritized_hint  # the session calls it through the module
     try:
         instance = load_instance(argv[0])

@@ -19,7 +19,8 @@ full window's units; then the full window decides, as without cores. ``off``: th
 program and assumptions, no widening (the fast backend as it is, to compare in one run).
 
 It patches the step program's text, the solve call and the attempt policy of the fast backend at
-run time and changes nothing in the package. One line per stage after an event: its horizons,
+run time (and turns off its ladder, asp/fast/ladder.py, as it was on 20 December, when this was
+measured) and changes nothing in the package. One line per stage after an event: its horizons,
 groundings, makespan, and its seconds (total, grounding, solving). Bound each run from outside
 (``timeout 600 ...``).
 """
@@ -151,6 +152,8 @@ class Cores:
         ctlx.solve = solved  # type: ignore[assignment]
         fast.FastSession._attempt_at = attempt  # type: ignore[method-assign,assignment]
         policy.worth_grounding = ladder  # type: ignore[assignment]
+        # every horizon on its own windows, as when this was measured (before asp/fast/ladder.py)
+        fast.FastSession._ladder_top = lambda *_: None  # type: ignore[method-assign,assignment]
 
 
 def run(grow: str, kind: str, path: str, cores: Cores) -> None:

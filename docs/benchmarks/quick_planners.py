@@ -98,7 +98,7 @@ def stages(kind: str, path: str) -> None:
     """The online run of ``path``: per stage its bound, hint, horizons, groundings and time."""
     counts: dict[str, Any] = {}
     hint_of = policy.prioritized_hint
-    attempt_at = fast.FastSession._attempt_at
+    attempt_at, on_ladder = fast.FastSession._attempt_at, fast.FastSession._on_ladder
 
     def hint(*args: Any, **kwargs: Any) -> Any:
         started = time.perf_counter()
@@ -116,6 +116,13 @@ def stages(kind: str, path: str) -> None:
         counts["horizons"].add(h)
         return attempt_at(self, h, *args)
 
+    def ladder(self: fast.FastSession, h: int, *args: Any) -> Any:  # a horizon on the ladder
+        before = self._attempt
+        out = on_ladder(self, h, *args)
+        counts["groundings"] += self._attempt - before  # 1 when the ladder's window was new
+        counts["horizons"].add(h)
+        return out
+
     def recorded(name: str, planner: Any) -> Any:
         def run(walkers: Any, k: int, *args: Any, **kwargs: Any) -> Any:
             out = planner(walkers, k, *args, **kwargs)
@@ -129,6 +136,7 @@ def stages(kind: str, path: str) -> None:
     prioritized.plan = recorded("prioritized", prioritized.plan)
     lacam.plan = recorded("lacam", lacam.plan)
     fast.FastSession._attempt_at = attempt  # type: ignore[method-assign,assignment]
+    fast.FastSession._on_ladder = ladder  # type: ignore[method-assign,assignment]
     run = OnlineRun(load_instance(path), method=METHODS[kind])
 
     def show(rec: Any) -> None:

@@ -17,7 +17,10 @@ as usual; then, at the stage after the first event, in place of the fast backend
   ``assign_external``: an external is false until assigned, and a solve assuming it true has
   no model.)
 
-One line per grounding and per solve, with its seconds. It patches the fast backend at run
+The fast backend's search now does this itself (asp/fast/ladder.py, "the ladder", with one more
+constraint per rung: no agent on a cell from which its goal is out of reach by L); this script
+keeps the measurement that led there, on the plain rung. One line per grounding and per solve,
+with its seconds. It patches the fast backend at run
 time and changes nothing in the package. Bound each run from outside (``timeout 600 ...``).
 """
 

@@ -6,7 +6,8 @@ Usage (from the repository root):
 
 Pairs the D-MAPF stages (stage > 0) that both runs solved (same instance, method and stage) and
 prints, per method, a markdown row: how many stages, how many have equal makespans, the mean
-number of old agents whose plan / path changed in each run, and the median stage time of each.
+number of old agents whose plan / path changed in each run, and each run's median, slowest and
+summed stage seconds and its stages above 5 s (issue 12's target), then a row for all methods.
 Reads each folder's ``results.jsonl`` through dmapf's own ``read_results``.
 """
 
@@ -20,6 +21,7 @@ from statistics import mean, median
 from dmapf.experiments.records import StageResult, read_results
 
 Key = tuple[str, str, int]
+TARGET_S = 5.0  # issue 12: every D-MAPF stage under 5 s
 
 
 def solved(folder: str) -> dict[Key, StageResult]:
@@ -42,8 +44,9 @@ def table(a_dir: str, b_dir: str) -> list[str]:
         f"D-MAPF stages solved in both `{name_a}` (A) and `{name_b}` (B):",
         "",
         "| method | stages | equal makespans | plan changes A / B (mean) "
-        "| path changes A / B (mean) | stage s A / B (median) |",
-        "|---|---|---|---|---|---|",
+        "| path changes A / B (mean) | stage s A / B (median) | slowest A / B | sum A / B (ratio) "
+        "| over 5 s A / B |",
+        "|---|---|---|---|---|---|---|---|---|",
     ]
     for method, keys in by_method.items():
         equal = sum(a[k].makespan == b[k].makespan for k in keys)
@@ -57,9 +60,21 @@ def table(a_dir: str, b_dir: str) -> list[str]:
 
         lines.append(
             f"| {method} | {len(keys)} | {equal} | {avg(a, True)} / {avg(b, True)} "
-            f"| {avg(a, False)} / {avg(b, False)} | {med(a)} / {med(b)} |"
+            f"| {avg(a, False)} / {avg(b, False)} | {med(a)} / {med(b)} | {times(a, b, keys)} |"
         )
+    every = [k for keys in by_method.values() for k in keys]
+    equal = sum(a[k].makespan == b[k].makespan for k in every)
+    lines.append(f"| all | {len(every)} | {equal} | | | | {times(a, b, every)} |")
     return lines
+
+
+def times(a: dict[Key, StageResult], b: dict[Key, StageResult], keys: list[Key]) -> str:
+    """The slowest stage, the summed seconds (A's over B's) and the stages above 5 s, A / B."""
+    slowest = " / ".join(f"{max(run[k].total_s for k in keys):.2f}" for run in (a, b))
+    sum_a, sum_b = (sum(run[k].total_s for k in keys) for run in (a, b))
+    ratio = f"{sum_a / sum_b:.2f}x" if sum_b > 0 else "-"
+    over = " / ".join(str(sum(run[k].total_s > TARGET_S for k in keys)) for run in (a, b))
+    return f"{slowest} | {sum_a:.1f} / {sum_b:.1f} ({ratio}) | {over}"
 
 
 def main(argv: list[str]) -> None:

@@ -37,9 +37,12 @@ LADDER_HEADER = "#program ladder(s,a,l)."
 # window above costs a little more and decides nothing more.
 LADDER_GAP = 2
 # The window grounded decides the horizons up to this many above the one being decided (at
-# most the horizon with a plan): a window far above costs more to ground, and the plan at the
-# lower bound, the usual case, is found more slowly on it.
-LADDER_SPAN = 3
+# most the horizon with a plan): a window further above costs more to ground, which is lost when
+# the horizon being decided has a plan (the usual case at the lower bound). Measured on five
+# hard stages of experiment 2 (docs/benchmarks.md, "The ladder"): with 1, the stages with a plan
+# at the lower bound take about as long as without the ladder, those with two horizons without
+# a plan half as long; 2 and 3 cost up to 1.4x and 1.9x more on the first kind, and save no more.
+LADDER_SPAN = 1
 # ... and only when it is at most this many times the size (in units) of that horizon's own
 # full window: grounding grows faster than the units (asp.limits), and one rung only pays for
 # one grounding saved.
@@ -110,8 +113,13 @@ def cut(positions: Positions, low: int) -> Positions:
     return {a: {t: v for t, v in pos.items() if t <= low} for a, pos in positions.items()}
 
 
-def worth_a_window(top: int, lo: int, top_units: int, own_units: int) -> bool:
-    """Whether to ground the full window of ``top`` (``top_units``) to decide a horizon whose own
-    full window has ``own_units``, when the horizons up to ``lo`` are decided (see LADDER_GAP
-    and LADDER_GROWTH)."""
-    return top - lo - 1 >= LADDER_GAP and top_units <= LADDER_GROWTH * own_units
+def few_decided(top: int, lo: int) -> bool:
+    """Whether at least LADDER_GAP horizons are undecided below ``top``, the least horizon with a
+    plan, when the horizons up to ``lo`` are decided."""
+    return top - lo - 1 >= LADDER_GAP
+
+
+def worth_a_window(window_units: int, own_units: int) -> bool:
+    """Whether grounding a higher full window of ``window_units`` is worth it, to decide a horizon
+    whose own full window has ``own_units`` (see LADDER_GROWTH)."""
+    return window_units <= LADDER_GROWTH * own_units

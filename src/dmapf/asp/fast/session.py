@@ -16,7 +16,7 @@ import dmapf.asp.fast.program as program
 from dmapf.asp.fast import entries
 from dmapf.asp.fast.attempts import Attempt, Hint, HorizonSearch
 from dmapf.asp.fast.graphs import Graphs, Stage, StageAgent, home_since, lower_bound
-from dmapf.asp.fast.ladder import LADDER_SPAN, Ladder, cut, worth_a_window
+from dmapf.asp.fast.ladder import LADDER_SPAN, Ladder, cut, few_decided, worth_a_window
 from dmapf.asp.fast.models import decode, hint_positions, merge
 from dmapf.asp.limits import Budget
 from dmapf.asp.session import Anytime, Change, SessionArgs, SolveStats, StageOutcome
@@ -305,7 +305,7 @@ class FastSession:
         search = HorizonSearch(lb, hint.horizon if hint is not None else cap)
         refused = ""  # why the first attempt that was not started could not be
         proven = lb - 1
-        while (h := search.next()) is not None:
+        while (h := self._next_horizon(search)) is not None:
             if ctlx.expired(deadline):  # before sizing its windows: on large stages that alone
                 # takes 0.3 s a horizon (maze-32-32-2, 120 agents), and refused horizons go on
                 return proven, f"stopped at horizon {h}: the deadline passed"
@@ -364,6 +364,15 @@ class FastSession:
                 self.hint_misses += 1
         return proven, refused
 
+    def _next_horizon(self, search: HorizonSearch) -> int | None:
+        """The search's next horizon; while it gallops past the ladder, the ladder's own horizon
+        first: a solve, and without a plan there, none below it either."""
+        h = search.next()
+        ladder = self._ladder
+        if h is not None and ladder is not None and search.best is None and search.lo < ladder.horizon < h:
+            return ladder.horizon
+        return h
+
     def _raise_bound(self, stage: Stage, lb: int, cap: int, deadline: float | None, stats: SolveStats) -> int:
         """The lower bound raised past the horizons that a subset of the agents proves impossible
         (attempts.subsets: tiny windows), asked for when the prioritized plan misses the bound,
@@ -396,7 +405,8 @@ class FastSession:
         or None for ``h``'s own: the ladder's when one is grounded there; else the search's live
         or kept full window above ``h`` (grounded already); else, below a horizon with a plan, the
         window LADDER_SPAN above ``h`` (at most that horizon), when it is worth it
-        (ladder.worth_a_window; the horizons up to ``lo`` are decided) and fits the budget."""
+        (ladder.few_decided, the horizons up to ``lo`` being decided, and ladder.worth_a_window)
+        and fits the budget."""
         settings = self.settings
         if settings.objective is not Objective.MAKESPAN or settings.at_goal is not AtGoal.STAY:
             return None
@@ -412,9 +422,11 @@ class FastSession:
         if not above:
             return None
         top = min(above)
+        if not few_decided(top, lo):  # before sizing windows: on large stages that takes a while
+            return None
         high = min(top, h + LADDER_SPAN)
         high_units, own_units = (facts.window_size(stage, self._full_window(stage, x), x) for x in (high, h))
-        if not worth_a_window(top, lo, high_units, own_units) or self.budget.refusal(high_units, deadline):
+        if not worth_a_window(high_units, own_units) or self.budget.refusal(high_units, deadline):
             return None
         return high
 
