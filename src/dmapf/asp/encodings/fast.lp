@@ -19,8 +19,9 @@
 %    horizon that has one. A quick prioritized plan (search/prioritized.py) gives the first
 %    horizon to try and its window: each agent only on the nodes of its prioritized path, within
 %    a step of that plan's visits (span/6 facts), so that the first window already holds a plan.
-%    (Each horizon's window is grounded afresh: sharing time layers across horizons makes the
-%    grounder re-ground the conflict aggregates over ever-growing domains.)
+%    (Each window is grounded afresh: sharing time layers across horizons makes the grounder
+%    re-ground the conflict aggregates over ever-growing domains. But a window of a higher
+%    horizon can decide a lower one through a rung, the part ladder(s,a,l) below.)
 %  * positions need no "exactly one per time" rule: from each position exactly one move (or
 %    wait) is chosen, and conflicts are counting constraints of linear size per vertex, per
 %    edge and per time.

@@ -1,15 +1,17 @@
 """One ground window for several horizons: the ladder.
 
 Deciding that a horizon has no plan takes its full window, and on the hard stages (the room map
-with tunnels) that window costs 10-20 s to ground. When a plan is already known at a horizon
-``top`` above the ones still undecided (the prioritized plan's, or one the search found), the
-stage grounds the full window of ``top`` once and decides each lower horizon ``l`` on it: a
-*rung*, the part ``ladder(s,a,l)`` of ``encodings/fast.lp`` under the attempt's names, adds an
-external ``by(s,a,l)`` under which every agent is at its goal at ``l``. In stay mode the plans
-of that window cut at ``l`` are exactly the plans of horizon ``l``: an agent at its goal at ``l``
-waits there in a plan of horizon ``l``, and a plan of horizon ``l`` waits on to ``top``. The
-solver keeps what it learnt from one rung to the next, so the second horizon is often decided
-in a fraction of a second (docs/benchmarks.md, "One window for several horizons").
+with tunnels) that window costs 5-20 s to ground. When a plan is already known at a horizon
+above the ones still undecided (the prioritized plan's, or one the search found), the stage
+grounds the full window of a higher horizon ``top`` (LADDER_SPAN above the horizon to decide, at
+most the plan's) and decides each horizon ``l`` below it on that window: a *rung*, the part
+``ladder(s,a,l)`` of ``encodings/fast.lp`` under the attempt's names, adds an external
+``by(s,a,l)`` under which every agent is at its goal at ``l``, and no agent on a cell from which
+its goal is out of reach by ``l``. In stay mode the plans of that window cut at ``l`` are
+exactly the plans of horizon ``l``: an agent at its goal at ``l`` waits there in a plan of
+horizon ``l``, and a plan of horizon ``l`` waits on to ``top``. ``top`` itself is decided with
+every rung off. The solver keeps what it learnt from one solve to the next, so the second
+horizon is often decided in a fraction of a second (docs/benchmarks.md, "The ladder").
 
 Only for the makespan objective in stay mode: the other costs count the times after ``l``, and
 in vanish mode an agent reaches its goal only once, so a plan of a higher window cut at ``l`` is

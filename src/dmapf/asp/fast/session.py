@@ -315,8 +315,8 @@ class FastSession:
             proofs = self.settings.objective is Objective.MAKESPAN and h not in stage.undecided
             tries = policy.attempts(h, full, stage, first, hint, self._corridors, proofs)
             top = self._ladder_top(stage, h, search.lo, plans, deadline)
-            if top is not None and self._ladder is not None and self._ladder.horizon == top:
-                # grounded already: it decides h for a solve, no narrower window is worth more
+            grounded = top is not None and self._ladder is not None and self._ladder.horizon == top
+            if grounded:  # the ladder decides h for a solve: no narrower window is worth more
                 tries = [a for a in tries if a.subset] + tries[-1:]
             for attempt, units in policy.worth_grounding(
                 tries,
@@ -325,7 +325,8 @@ class FastSession:
             ):
                 if ctlx.expired(deadline):
                     return proven, f"stopped at horizon {h}: the deadline passed"
-                refusal = self.budget.refusal(units, deadline) or ""
+                if not (grounded and attempt is tries[-1]):  # a solve only needs no budget
+                    refusal = self.budget.refusal(units, deadline) or ""
                 if refusal:  # the attempts after it are larger still
                     break
                 if top is not None and attempt is tries[-1]:
