@@ -22,6 +22,7 @@ from dmapf.asp.fast import FastSession
 from dmapf.asp.fast import attempts as policy
 from dmapf.asp.fast import ladder as ladders
 from dmapf.asp.fast import session as fast_session
+from dmapf.asp.fast.attempts import full_window
 from dmapf.asp.fast.facts import window_size
 from dmapf.asp.fast.models import decode, merge
 from dmapf.asp.session import SolveStats
@@ -69,7 +70,7 @@ def _checking_search(inst: Instance, checked: list[tuple[int, int, Status]]) -> 
         stats = SolveStats()
         own: dict[int, Status] = {}
         for h in range(lb, top + 1):
-            window = session._full_window(stage, h)
+            window = full_window(stage, h)
             own[h], _ = session._attempt_at(h, window, window_size(stage, window, h), None, stats)
         session._release()  # the ladder is grounded afresh, not adopted from the last attempt
         for h in range(lb, top + 1):
@@ -122,7 +123,7 @@ def test_runs_on_the_ladder_keep_their_makespans(inst: Instance) -> None:
         without = {m: _run(inst, m) for m in RUN_METHODS}
     with pytest.MonkeyPatch.context() as mp:
         # a window at the least horizon with a plan, whenever one is known above the horizon
-        mp.setattr(fast_session, "few_decided", lambda *_: True)
+        mp.setattr(fast_session, "enough_undecided", lambda *_: True)
         mp.setattr(fast_session, "worth_a_window", lambda *_: True)
         mp.setattr(fast_session, "LADDER_SPAN", 100)
         with_ladder = {m: _run(inst, m) for m in RUN_METHODS}
@@ -154,7 +155,7 @@ def test_the_search_decides_horizons_on_the_ladder() -> None:
         without = _run(inst, method)
         mp.undo()
         mp.setattr(policy, "prioritized_hint", lambda *_, **__: None)
-        mp.setattr(fast_session, "few_decided", lambda *_: True)
+        mp.setattr(fast_session, "enough_undecided", lambda *_: True)
         mp.setattr(fast_session, "worth_a_window", lambda *_: True)
         mp.setattr(FastSession, "_on_ladder", counted)
         with_ladder = _run(inst, method)

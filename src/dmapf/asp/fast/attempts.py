@@ -194,6 +194,11 @@ def full_delay(stage: Stage, h: int) -> int:
     return h - stage.time - min(sa.dgoal[sa.graph.begin] for sa in stage.agents.values())
 
 
+def full_window(stage: Stage, h: int) -> Attempt:
+    """The attempt that cuts nothing at horizon ``h``: every agent, the delay bound in full."""
+    return Attempt(dict.fromkeys(stage.agents, full_delay(stage, h)))
+
+
 def subsets(h: int, full: int, stage: Stage) -> list[Attempt]:
     """Attempts that may prove horizon ``h`` impossible on a subset of the agents, cheaply: the
     agents with at most ``m`` steps to spare (m in SUBSET_SLACKS), on their full windows, the

@@ -19,7 +19,7 @@ from functools import cache
 import clingo
 from clingo import Function, Symbol
 
-from dmapf.asp.fast.attempts import Attempt
+from dmapf.asp.fast.attempts import Attempt, full_delay
 from dmapf.asp.fast.graphs import OUT, Stage, StageAgent, vertex_id
 from dmapf.asp.fast.program import renamed
 from dmapf.costs import cost_l, cost_p
@@ -133,7 +133,12 @@ def window_nodes(sa: StageAgent, attempt: Attempt) -> Iterator[Node]:
 
 def window_size(stage: Stage, attempt: Attempt, h: int) -> int:
     """The size of ``attempt``'s window at horizon ``h`` in units (:mod:`dmapf.asp.limits`): each
-    agent's cells, as the step program creates them, times the moves out of each (its wait too)."""
+    agent's cells, as the step program creates them, times the moves out of each (its wait too).
+    A full window's size is computed once per stage and horizon (``stage.full_units``): the
+    search, the ladder and the budget all ask for it."""
+    full = len(attempt.delays) == len(stage.agents) and attempt.cuts_nothing(full_delay(stage, h))
+    if full and h in stage.full_units:
+        return stage.full_units[h]
     k = stage.time
     units = 0
     for i, bound in attempt.delays.items():
@@ -151,6 +156,8 @@ def window_size(stage: Stage, attempt: Attempt, h: int) -> int:
         for n in window_nodes(sa, attempt):
             times = end - sa.dgoal[n] - (k + sa.dstart[n]) + 1
             units += max(times, 0) * (1 + len(links.get(n, ())))
+    if full:
+        stage.full_units[h] = units
     return units
 
 

@@ -34,16 +34,16 @@ from dmapf.asp.fast.models import Positions
 from dmapf.asp.session import SolveStats
 
 LADDER_HEADER = "#program ladder(s,a,l)."
-# A window is grounded at the known plan's horizon (instead of the full window of the horizon
-# being decided) only when at least this many horizons below it are undecided: with one, the
-# window above costs a little more and decides nothing more.
+# A window above the horizon being decided is grounded (instead of that horizon's own full window)
+# only when at least this many horizons are undecided below the least horizon with a plan: with
+# one, the window above costs a little more and decides nothing more.
 LADDER_GAP = 2
 # The window grounded decides the horizons up to this many above the one being decided (at
 # most the horizon with a plan): a window further above costs more to ground, which is lost when
 # the horizon being decided has a plan (the usual case at the lower bound). Measured on five
 # hard stages of experiment 2 (docs/benchmarks.md, "The ladder"): with 1, the stages with a plan
 # at the lower bound take about as long as without the ladder, those with two horizons without
-# a plan half as long; 2 and 3 cost up to 1.4x and 1.9x more on the first kind, and save no more.
+# a plan half as long; 2 and 3 cost up to 1.4x and 1.7x more on the first kind, and save no more.
 LADDER_SPAN = 1
 # ... and only when it is at most this many times the size (in units) of that horizon's own
 # full window: grounding grows faster than the units (asp.limits), and one rung only pays for
@@ -115,7 +115,7 @@ def cut(positions: Positions, low: int) -> Positions:
     return {a: {t: v for t, v in pos.items() if t <= low} for a, pos in positions.items()}
 
 
-def few_decided(top: int, lo: int) -> bool:
+def enough_undecided(top: int, lo: int) -> bool:
     """Whether at least LADDER_GAP horizons are undecided below ``top``, the least horizon with a
     plan, when the horizons up to ``lo`` are decided."""
     return top - lo - 1 >= LADDER_GAP

@@ -16,7 +16,7 @@ import dmapf.asp.fast.program as program
 from dmapf.asp.fast import entries
 from dmapf.asp.fast.attempts import Attempt, Hint, HorizonSearch
 from dmapf.asp.fast.graphs import Graphs, Stage, StageAgent, home_since, lower_bound
-from dmapf.asp.fast.ladder import LADDER_SPAN, Ladder, cut, few_decided, worth_a_window
+from dmapf.asp.fast.ladder import LADDER_SPAN, Ladder, cut, enough_undecided, worth_a_window
 from dmapf.asp.fast.models import decode, hint_positions, merge
 from dmapf.asp.limits import Budget
 from dmapf.asp.session import Anytime, Change, SessionArgs, SolveStats, StageOutcome
@@ -340,7 +340,9 @@ class FastSession:
                     if status is Status.UNSAT:  # no plan for some agents: none for all (proven)
                         break
                 if status is Status.OK:
-                    positions = cut(decode(stage, self.grid.width, symbols), h)
+                    positions = decode(stage, self.grid.width, symbols)
+                    if top is not None and attempt is tries[-1]:  # the ladder's plan goes on to top
+                        positions = cut(positions, h)
                     missing = [sa.agent.id for sa in agents if not positions.get(sa.agent.id)]
                     if missing:  # a broken encoding, never an answer
                         raise SolverError(f"the model has no positions for agents {missing}")
@@ -406,7 +408,7 @@ class FastSession:
         or None for ``h``'s own: the ladder's when one is grounded there; else the search's live
         or kept full window above ``h`` (grounded already); else, below a horizon with a plan, the
         window LADDER_SPAN above ``h`` (at most that horizon), when it is worth it
-        (ladder.few_decided, the horizons up to ``lo`` being decided, and ladder.worth_a_window)
+        (ladder.enough_undecided, the horizons up to ``lo`` being decided, and ladder.worth_a_window)
         and fits the budget."""
         settings = self.settings
         if settings.objective is not Objective.MAKESPAN or settings.at_goal is not AtGoal.STAY:
@@ -423,17 +425,13 @@ class FastSession:
         if not above:
             return None
         top = min(above)
-        if not few_decided(top, lo):  # before sizing windows: on large stages that takes a while
+        if not enough_undecided(top, lo):  # before sizing windows: on large stages that takes a while
             return None
         high = min(top, h + LADDER_SPAN)
-        high_units, own_units = (facts.window_size(stage, self._full_window(stage, x), x) for x in (high, h))
+        high_units, own_units = (facts.window_size(stage, policy.full_window(stage, x), x) for x in (high, h))
         if not worth_a_window(high_units, own_units) or self.budget.refusal(high_units, deadline):
             return None
         return high
-
-    @staticmethod
-    def _full_window(stage: Stage, h: int) -> Attempt:
-        return Attempt(dict.fromkeys(stage.agents, policy.full_delay(stage, h)))
 
     def _on_ladder(
         self, h: int, top: int, deadline: float | None, stats: SolveStats
@@ -454,8 +452,7 @@ class FastSession:
                 ladder = Ladder(stage.index, kept[0], top, kept[3])
                 self._kept = None
             else:
-                self._release(keep=self._before is not None)
-                window = self._full_window(stage, top)
+                window = policy.full_window(stage, top)
                 n, query = self._ground_attempt(top, window, facts.window_size(stage, window, top), stats)
                 ladder = Ladder(stage.index, n, top, query)
             ladder.add_program(ctl)
@@ -480,8 +477,7 @@ class FastSession:
     def _full_window_seconds(self, stage: Stage, lb: int, deadline: float | None) -> float | None:
         """About how long grounding the full window at the lower bound takes (what a quick plan
         at the bound saves), or None if that grounding could not start before ``deadline``."""
-        full = policy.full_delay(stage, lb)
-        units = facts.window_size(stage, Attempt({i: full for i in stage.agents}), lb)
+        units = facts.window_size(stage, policy.full_window(stage, lb), lb)
         if self.budget.refusal(units, deadline):
             return None
         return policy.grounding_seconds(units)
@@ -506,8 +502,7 @@ class FastSession:
         overrun the budget or take longer than ENTRIES_MAX_S: a preference is not worth a long
         grounding."""
         doors = self.instance.entries
-        full = policy.full_delay(stage, h)
-        window = Attempt({i: full for i in stage.agents})
+        window = policy.full_window(stage, h)
         units = facts.window_size(stage, window, h)
         worth = policy.grounding_seconds(units) <= entries.ENTRIES_MAX_S
         if not worth or self.budget.refusal(units, deadline):
