@@ -138,13 +138,14 @@ def plan(
     to plain attempts; at ``deadline`` (a ``time.monotonic()`` value) the best plan so far is
     returned.
     """
+    first = _precedence(walkers, stay)
     rounds = _orders(walkers, random.Random(k * SEED_PRIME + len(walkers)))
     best: dict[int, list[Node]] | None = None
     best_end = limit + 1
     left = budget
     for rest, restarts in rounds:
         promoted: list[Walker] = []  # in front of the rest, the first promoted first
-        order = rest
+        order = _respect(rest, first)
         for _ in range(restarts + 1):
             out, stuck, used = _one_pass(order, k, limit, left, stay, following, deadline)
             left -= used
@@ -166,8 +167,78 @@ def plan(
                 promoted.insert(0, stuck)
             else:
                 promoted.append(stuck)
-            order = [*promoted, *(w for w in rest if w not in promoted)]
+            order = _respect([*promoted, *(w for w in rest if w not in promoted)], first)
     return best
+
+
+# Walkers whose graph has at most this many nodes get their must-pass nodes computed (one
+# search per node of a path): the tunnels of old agents, not the whole grid.
+MUST_PASS_NODES = 600
+
+
+def must_pass(w: Walker) -> set[Vertex]:
+    """The vertices every way of ``w`` from its start to its goal passes through (its start and
+    goal excepted); empty for a walker whose graph is larger than MUST_PASS_NODES."""
+    if len(w.dgoal) > MUST_PASS_NODES or w.begin not in w.dgoal:
+        return set()
+    path = [w.begin]  # one shortest way, down the distances to the goal
+    while path[-1] != w.goal:
+        n = path[-1]
+        path.append(min((m for m in w.links.get(n, ()) if m in w.dgoal), key=lambda m: w.dgoal[m]))
+    out = set()
+    for cut in path[1:-1]:
+        seen = {w.begin, cut}
+        todo = [w.begin]
+        while todo and w.goal not in seen:
+            n = todo.pop()
+            for m in w.links.get(n, ()):
+                if m not in seen and m in w.dgoal:
+                    seen.add(m)
+                    todo.append(m)
+        v = w.vertex.get(cut)
+        if w.goal not in seen and v is not None:
+            out.add(v)
+    return out
+
+
+def _precedence(walkers: Sequence[Walker], stay: bool) -> dict[int, list[Walker]]:
+    """Stay mode: for each walker, the ones that must pass its goal on every way they have, so
+    that they go before it (once it is planned its goal is held, and they could not pass)."""
+    if not stay:
+        return {}
+    by_goal: dict[Vertex, Walker] = {}
+    for w in walkers:
+        v = w.vertex.get(w.goal)
+        if v is not None:
+            by_goal[v] = w
+    out: dict[int, list[Walker]] = {}
+    for w in walkers:
+        for v in must_pass(w):
+            owner = by_goal.get(v)
+            if owner is not None and owner is not w:
+                out.setdefault(owner.id, []).append(w)
+    return out
+
+
+def _respect(order: Sequence[Walker], before: dict[int, list[Walker]]) -> list[Walker]:
+    """``order`` with each walker after those that must pass its goal (a cycle: as it comes)."""
+    if not before:
+        return list(order)
+    done: set[int] = set()
+    out: list[Walker] = []
+
+    def put(w: Walker, visiting: set[int]) -> None:
+        if w.id in done or w.id in visiting:
+            return
+        visiting.add(w.id)
+        for p in before.get(w.id, ()):
+            put(p, visiting)
+        done.add(w.id)
+        out.append(w)
+
+    for w in order:
+        put(w, set())
+    return out
 
 
 def extend(
@@ -289,11 +360,20 @@ def _astar(
     goal_v = w.vertex.get(w.goal)
     if w.begin not in w.dgoal or not res.can_move(None, w.vertex.get(w.begin), k):
         return None, 0  # cannot reach its goal, or the ones before it need its start (following)
+    # In stay mode no arrival for good before the goal's last visitor has left (can_finish):
+    # a lower bound on the arrival as tight as the distance, and a goal held for good is none.
+    earliest = k
+    if res.stay and goal_v is not None:
+        if goal_v in res.hold:
+            return None, 0
+        earliest = res.last.get(goal_v, -1) + 1 + (1 if res.following else 0)
+        if earliest > limit:
+            return None, 0
     successors, can_move = w.successors, res.can_move
     start = (w.begin, k)
     parent: dict[tuple[Node, int], tuple[Node, int] | None] = {start: None}
     tie = 0
-    heap: list[tuple[int, int, int, Node, int]] = [(k + w.dgoal[w.begin], -k, tie, w.begin, k)]
+    heap: list[tuple[int, int, int, Node, int]] = [(max(k + w.dgoal[w.begin], earliest), -k, tie, w.begin, k)]
     expanded = 0
     push, pop = heapq.heappush, heapq.heappop
     while heap:
@@ -318,6 +398,8 @@ def _astar(
             f = t1 + dg
             if f > limit or (m, t1) in parent:
                 continue
+            if f < earliest:
+                f = earliest
             if not can_move(u, v, t1):
                 continue
             parent[(m, t1)] = (n, t)

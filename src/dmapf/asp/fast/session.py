@@ -206,6 +206,12 @@ class FastSession:
             self.grid, self.settings, k, agents, lb, limit, first, self._last_plan, quick, raise_bound
         )
         lb = raised[0]
+        if hint is None and limit < cap and not ctlx.expired(deadline):
+            # none within the hint's reach: a plan up to the cap is still an answer at a limit,
+            # and an upper bound for the search (joins that must wait for the old agents)
+            hint = policy.prioritized_hint(
+                self.grid, self.settings, k, agents, lb, cap, first, self._last_plan, quick
+            )
         anytime.bound(lb)
         plans: dict[int, Plan] = {}
         if hint is not None:  # a valid plan already, kept in case a limit comes before a better one
