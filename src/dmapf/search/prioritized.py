@@ -20,7 +20,7 @@ import copy
 import heapq
 import random
 import time
-from collections.abc import Iterator, Sequence
+from collections.abc import Container, Iterator, Sequence
 from dataclasses import dataclass, field
 
 from dmapf.model import Vertex
@@ -171,39 +171,80 @@ def plan(
     return best
 
 
-# Walkers whose graph has at most this many nodes get their must-pass nodes computed (one
-# search per node of a path): the tunnels of old agents, not the whole grid.
-MUST_PASS_NODES = 600
+def _low_points(
+    root: Node, links: dict[Node, list[Node]], reach: Container[Node]
+) -> tuple[dict[Node, int], dict[Node, int], dict[Node, Node | None]]:
+    """Hopcroft and Tarjan's depth-first search from ``root`` over the nodes in ``reach``, links
+    taken both ways: each node's discovery index, low point and parent in the search tree."""
+    disc = {root: 0}
+    low = {root: 0}
+    parent: dict[Node, Node | None] = {root: None}
+    stack = [(root, iter(links.get(root, ())))]
+    while stack:
+        n, around = stack[-1]
+        for m in around:
+            if m not in reach:
+                continue
+            if m not in disc:
+                disc[m] = low[m] = len(disc)
+                parent[m] = n
+                stack.append((m, iter(links.get(m, ()))))
+                break
+            if m != parent[n] and disc[m] < low[n]:
+                low[n] = disc[m]
+        else:
+            stack.pop()
+            if stack:
+                up = stack[-1][0]
+                if low[n] < low[up]:
+                    low[up] = low[n]
+    return disc, low, parent
 
 
 def must_pass(w: Walker) -> set[Vertex]:
     """The vertices every way of ``w`` from its start to its goal passes through (its start and
-    goal excepted); empty for a walker whose graph is larger than MUST_PASS_NODES."""
-    if len(w.dgoal) > MUST_PASS_NODES or w.begin not in w.dgoal:
+    goal excepted): the cut vertices between them, over the nodes that reach the goal."""
+    if w.begin not in w.dgoal or w.begin == w.goal:
         return set()
-    path = [w.begin]  # one shortest way, down the distances to the goal
-    while path[-1] != w.goal:
-        n = path[-1]
-        path.append(min((m for m in w.links.get(n, ()) if m in w.dgoal), key=lambda m: w.dgoal[m]))
-    out = set()
-    for cut in path[1:-1]:
-        seen = {w.begin, cut}
-        todo = [w.begin]
-        while todo and w.goal not in seen:
-            n = todo.pop()
-            for m in w.links.get(n, ()):
-                if m not in seen and m in w.dgoal:
-                    seen.add(m)
-                    todo.append(m)
-        v = w.vertex.get(cut)
-        if w.goal not in seen and v is not None:
+    disc, low, parent = _low_points(w.begin, w.links, w.dgoal)
+    out: set[Vertex] = set()
+    child = w.goal
+    while (up := parent.get(child)) is not None:
+        # ``up`` cuts its subtree towards the goal off the start unless that subtree has a link
+        # above it
+        if up != w.begin and low[child] >= disc[up] and (v := w.vertex.get(up)) is not None:
+            out.add(v)
+        child = up
+    return out
+
+
+def cut_vertices(links: dict[Node, list[Node]], vertex: dict[Node, Vertex]) -> set[Vertex]:
+    """The vertices of a graph whose removal disconnects it (each component searched once)."""
+    out: set[Vertex] = set()
+    seen: set[Node] = set()
+    for root in links:
+        if root in seen:
+            continue
+        disc, low, parent = _low_points(root, links, links)
+        seen.update(disc)
+        children = 0
+        for n, up in parent.items():
+            if up is None:
+                continue
+            if up == root:
+                children += 1
+            elif low[n] >= disc[up] and (v := vertex.get(up)) is not None:
+                out.add(v)
+        if children > 1 and (v := vertex.get(root)) is not None:
             out.add(v)
     return out
 
 
 def _precedence(walkers: Sequence[Walker], stay: bool) -> dict[int, list[Walker]]:
     """Stay mode: for each walker, the ones that must pass its goal on every way they have, so
-    that they go before it (once it is planned its goal is held, and they could not pass)."""
+    that they go before it (once it is planned its goal is held, and they could not pass).
+    Walkers that share a graph search it once for cut vertices, and themselves only if one of
+    those is a goal."""
     if not stay:
         return {}
     by_goal: dict[Vertex, Walker] = {}
@@ -211,12 +252,18 @@ def _precedence(walkers: Sequence[Walker], stay: bool) -> dict[int, list[Walker]
         v = w.vertex.get(w.goal)
         if v is not None:
             by_goal[v] = w
-    out: dict[int, list[Walker]] = {}
+    shared: dict[int, list[Walker]] = {}
     for w in walkers:
-        for v in must_pass(w):
-            owner = by_goal.get(v)
-            if owner is not None and owner is not w:
-                out.setdefault(owner.id, []).append(w)
+        shared.setdefault(id(w.vertex), []).append(w)  # the grid's nodes, shared by its walkers
+    out: dict[int, list[Walker]] = {}
+    for group in shared.values():
+        if len(group) > 1 and by_goal.keys().isdisjoint(cut_vertices(group[0].links, group[0].vertex)):
+            continue  # no goal is a cut vertex of their graph: none must pass one
+        for w in group:
+            for v in must_pass(w):
+                owner = by_goal.get(v)
+                if owner is not None and owner is not w:
+                    out.setdefault(owner.id, []).append(w)
     return out
 
 

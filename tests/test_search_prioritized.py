@@ -1,0 +1,161 @@
+"""Cooperative A* (dmapf.search.prioritized) in stay mode: the goal's last visitor bounds the
+arrival, agents that must pass another's goal go before it, and a stage whose quick plans find
+nothing within their reach looks for one up to the horizon cap. Every plan is validated.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from dmapf.asp.fast import attempts as policy
+from dmapf.asp.fast.attempts import walker
+from dmapf.asp.fast.graphs import Graphs, StageAgent
+from dmapf.methods.spec import MethodSpec
+from dmapf.model import Agent, Grid, Instance, Plan, Traversal, check_instance
+from dmapf.online import run
+from dmapf.search import prioritized
+from dmapf.search.prioritized import Node
+from dmapf.status import Status
+from dmapf.validate import validate
+
+
+def _grid(rows: list[str]) -> Grid:
+    blocked = {(x, y) for y, row in enumerate(rows) for x, c in enumerate(row) if c == "@"}
+    return Grid(len(rows[0]), len(rows), frozenset(blocked))
+
+
+def _agents(inst: Instance) -> list[StageAgent]:
+    graphs = Graphs(inst.grid, MethodSpec())
+    return [graphs.stage_agent(a, a.start, inst.grid.obstacles, None, None) for a in inst.agents]
+
+
+def _plan(agents: list[StageAgent], paths: dict[int, list[Node]]) -> Plan:
+    return Plan.of(
+        Traversal(sa.agent.id, 0, tuple(sa.graph.vertex[n] for n in paths[sa.agent.id])) for sa in agents
+    )
+
+
+# a corridor of five cells with a bay under its middle
+CORRIDOR = [".....", "@@.@@"]
+
+
+def test_the_cells_every_way_passes() -> None:
+    """In the corridor every inner cell must be passed (the bay is no way around); on an open
+    grid of two rows none must."""
+    one = _agents(Instance(_grid(CORRIDOR), (Agent(1, (0, 0), (4, 0)),)))[0]
+    assert prioritized.must_pass(walker(one)) == {(1, 0), (2, 0), (3, 0)}
+    open_ = _agents(Instance(_grid([".....", "....."]), (Agent(1, (0, 0), (4, 0)),)))[0]
+    assert prioritized.must_pass(walker(open_)) == set()
+
+
+def _brute_must_pass(sa: StageAgent) -> set[tuple[int, int]]:
+    """The cells without which the start cannot reach the goal, one search each."""
+    g = sa.graph
+    out = set()
+    for cut in g.vertex:
+        if cut in (g.begin, g.goal):
+            continue
+        seen, todo = {g.begin, cut}, [g.begin]
+        while todo:
+            for m in g.links.get(todo.pop(), ()):
+                if m not in seen:
+                    seen.add(m)
+                    todo.append(m)
+        if g.goal not in seen:
+            out.add(g.vertex[cut])
+    return out
+
+
+@settings(max_examples=200, deadline=None)
+@given(st.data())
+def test_the_cut_vertices_are_the_cells_without_which_there_is_no_way(data: st.DataObject) -> None:
+    """Hypothesis: on small grids with random obstacles, the depth-first search's cut vertices
+    are exactly the cells whose removal leaves the goal out of reach."""
+    w, h = data.draw(st.integers(2, 6)), data.draw(st.integers(1, 5))
+    cells = [(x, y) for y in range(h) for x in range(w)]
+    blocked = frozenset(data.draw(st.sets(st.sampled_from(cells), max_size=len(cells) - 2)))
+    free = [c for c in cells if c not in blocked]
+    start = data.draw(st.sampled_from(free))
+    goal = data.draw(st.sampled_from([c for c in free if c != start]))
+    inst = Instance(Grid(w, h, blocked), (Agent(1, start, goal),))
+    sa = _agents(inst)[0]
+    expected = (
+        _brute_must_pass(sa)
+        if goal in {sa.graph.vertex[n] for n in sa.dgoal} and sa.graph.begin in sa.dgoal
+        else set()
+    )
+    assert prioritized.must_pass(walker(sa)) == expected
+
+
+def test_a_goal_held_for_good_is_refused_without_a_search() -> None:
+    """Stay mode: once an agent stops on a cell for good nobody else may finish there."""
+    inst = Instance(_grid(["....."]), (Agent(1, (0, 0), (2, 0)), Agent(2, (4, 0), (2, 0))))
+    _, two = _agents(inst)
+    res = prioritized._Reservations(stay=True, following=False)
+    res.book([(0, 0), (1, 0), (2, 0)], 0, 1)
+    path, expanded = prioritized._astar(walker(two), res, 0, 50, 10_000)
+    assert path is None and expanded == 0
+
+
+def test_the_arrival_waits_for_the_goals_last_visitor() -> None:
+    """Agent 2's goal is the corridor's middle; agent 1 crosses it at time 5. Agent 2 waits in
+    the bay and stops on its goal at 6, the earliest it may, and the plan is valid."""
+    inst = Instance(_grid(CORRIDOR), (Agent(1, (0, 0), (4, 0)), Agent(2, (2, 1), (2, 0))))
+    _, two = _agents(inst)
+    res = prioritized._Reservations(stay=True, following=False)
+    cells = [(0, 0), (0, 0), (0, 0), (0, 0), (1, 0), (2, 0), (3, 0), (4, 0)]
+    res.book(cells, 0, 1)
+    path, _ = prioritized._astar(walker(two), res, 0, 50, 10_000)
+    assert path is not None and len(path) - 1 == 6
+    plan = Plan.of([Traversal(1, 0, tuple(cells)), Traversal(2, 0, tuple(two.graph.vertex[n] for n in path))])
+    assert validate(inst, plan).ok
+
+
+def test_an_agent_that_must_pass_a_goal_goes_before_its_owner() -> None:
+    """Agent 2 sits in the bay with its goal in the corridor's middle, agent 1 must cross that
+    cell. Planned first, agent 2 would hold it for good and box agent 1 in; with the precedence
+    agent 1 goes first and the first pass has a plan, which the validator accepts."""
+    inst = Instance(_grid(CORRIDOR), (Agent(1, (0, 0), (4, 0)), Agent(2, (2, 1), (2, 0))))
+    one, two = _agents(inst)
+    w1, w2 = walker(one), walker(two)
+    before = prioritized._precedence([w1, w2], stay=True)
+    assert before == {2: [w1]}
+    assert prioritized._precedence([w1, w2], stay=False) == {}
+    out, stuck, _ = prioritized._one_pass([w2, w1], 0, 20, 10_000, True, False)
+    assert out is None and stuck is w1  # agent 2 first: agent 1 can never pass
+    order = prioritized._respect([w2, w1], before)
+    assert order == [w1, w2]
+    out, stuck, _ = prioritized._one_pass(order, 0, 20, 10_000, True, False)
+    assert out is not None and stuck is None
+    assert validate(inst, _plan([one, two], out)).ok
+
+
+def test_a_stage_with_no_quick_plan_in_reach_looks_up_to_the_cap(monkeypatch: pytest.MonkeyPatch) -> None:
+    """With the quick plan's reach cut to the lower bound, two agents crossing a bottleneck
+    (lower bound 4, makespan 5) have no quick plan within it; the stage asks again up to the
+    horizon cap, gets one, and the search still proves the makespan."""
+    rows = ["...@.", "@.@@.", "...@."]
+    agents = (Agent(1, (0, 0), (2, 2)), Agent(2, (2, 0), (0, 2)), Agent(3, (4, 0), (4, 1)))
+    inst = Instance(_grid(rows), agents)
+    check_instance(inst)
+    limits: list[int] = []
+    found: list[int | None] = []
+    hint_of = policy.prioritized_hint
+
+    def spy(*args: Any, **kwargs: Any) -> policy.Hint | None:
+        limits.append(args[5])
+        hint = hint_of(*args, **kwargs)
+        found.append(None if hint is None else hint.horizon)
+        return hint
+
+    monkeypatch.setattr(policy, "hint_limit", lambda k, lb, cap: lb)
+    monkeypatch.setattr(policy, "prioritized_hint", spy)
+    result = run(inst, max_horizon=30)
+    assert limits == [4, 30] and found[0] is None and found[1] is not None and found[1] >= 5
+    assert result.status is Status.OK and result.plan is not None, result.message
+    assert validate(inst, result.plan).ok
+    assert [(r.makespan, r.optimal) for r in result.stages] == [(5, True)]
