@@ -5,6 +5,7 @@ nothing within their reach looks for one up to the horizon cap. Every plan is va
 
 from __future__ import annotations
 
+from dataclasses import replace
 from typing import Any
 
 import pytest
@@ -116,15 +117,17 @@ def test_the_arrival_waits_for_the_goals_last_visitor() -> None:
 
 
 def test_an_agent_that_must_pass_a_goal_goes_before_its_owner() -> None:
-    """Agent 2 sits in the bay with its goal in the corridor's middle, agent 1 must cross that
-    cell. Planned first, agent 2 would hold it for good and box agent 1 in; with the precedence
-    agent 1 goes first and the first pass has a plan, which the validator accepts."""
+    """Agent 2 sits in the bay with its goal in the corridor's middle, agent 1 (confined, as an
+    old agent in a tunnel is) must cross that cell. Planned first, agent 2 would hold it for
+    good and box agent 1 in; with the precedence agent 1 goes first and the first pass has a
+    plan, which the validator accepts."""
     inst = Instance(_grid(CORRIDOR), (Agent(1, (0, 0), (4, 0)), Agent(2, (2, 1), (2, 0))))
     one, two = _agents(inst)
-    w1, w2 = walker(one), walker(two)
+    w1, w2 = replace(walker(one), confined=True), walker(two)  # agent 1 kept to the corridor
     before = prioritized._precedence([w1, w2], stay=True)
     assert before == {2: [w1]}
     assert prioritized._precedence([w1, w2], stay=False) == {}
+    assert prioritized._precedence([walker(one), w2], stay=True) == {}  # on the whole grid: none
     out, stuck, _ = prioritized._one_pass([w2, w1], 0, 20, 10_000, True, False)
     assert out is None and stuck is w1  # agent 2 first: agent 1 can never pass
     order = prioritized._respect([w2, w1], before)

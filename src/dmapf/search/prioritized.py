@@ -56,6 +56,7 @@ class Walker:
     vertex: dict[Node, Vertex]  # nodes absent here (waiting outside) occupy nothing
     dgoal: dict[Node, int]
     preferred: Sequence[Node] | None = None  # nodes from the stage's time on, tried first
+    confined: bool = False  # kept to a tunnel or to its remaining path: it cannot go around
     _successors: dict[Node, list[tuple[Node, Vertex | None, int]]] = field(default_factory=dict, repr=False)
 
     def successors(self, n: Node) -> list[tuple[Node, Vertex | None, int]]:
@@ -241,11 +242,13 @@ def cut_vertices(links: dict[Node, list[Node]], vertex: dict[Node, Vertex]) -> s
 
 
 def _precedence(walkers: Sequence[Walker], stay: bool) -> dict[int, list[Walker]]:
-    """Stay mode: for each walker, the ones that must pass its goal on every way they have, so
-    that they go before it (once it is planned its goal is held, and they could not pass).
-    Walkers that share a graph search it once for cut vertices, and themselves only if one of
-    those is a goal."""
-    if not stay:
+    """Stay mode: for each walker, the confined ones that must pass its goal on every way they
+    have, so that they go before it (once it is planned its goal is held, and they could not
+    pass). Walkers that share a graph search it once for cut vertices, and themselves only if one
+    of those is a goal. Walkers on the whole grid are left out: their cut vertices are few, and
+    ordering by them made cooperative A* fail more often on room (docs/benchmarks.md)."""
+    passers = [w for w in walkers if w.confined]
+    if not stay or not passers:
         return {}
     by_goal: dict[Vertex, Walker] = {}
     for w in walkers:
@@ -253,8 +256,8 @@ def _precedence(walkers: Sequence[Walker], stay: bool) -> dict[int, list[Walker]
         if v is not None:
             by_goal[v] = w
     shared: dict[int, list[Walker]] = {}
-    for w in walkers:
-        shared.setdefault(id(w.vertex), []).append(w)  # the grid's nodes, shared by its walkers
+    for w in passers:
+        shared.setdefault(id(w.vertex), []).append(w)  # a tunnel's nodes, shared by its walkers
     out: dict[int, list[Walker]] = {}
     for group in shared.values():
         if len(group) > 1 and by_goal.keys().isdisjoint(cut_vertices(group[0].links, group[0].vertex)):

@@ -371,7 +371,8 @@ def walker(sa: StageAgent, preferred: list[Node] | None = None) -> prioritized.W
     """The quick planners' view of stage agent ``sa``: its graph and distances to its goal, and
     the nodes it prefers to keep to (``preferred``, e.g. :func:`previous_nodes`)."""
     g = sa.graph
-    return prioritized.Walker(sa.agent.id, g.begin, g.goal, g.links, g.vertex, sa.dgoal, preferred)
+    confined = g.along_path or g.restriction != ""
+    return prioritized.Walker(sa.agent.id, g.begin, g.goal, g.links, g.vertex, sa.dgoal, preferred, confined)
 
 
 def previous_nodes(grid: Grid, sa: StageAgent, k: int, last_plan: Plan | None) -> list[Node] | None:
