@@ -195,7 +195,10 @@ class FastSession:
         ctlx.ground(ctl, [("stage", [clingo.Number(s)])], stats)
         first = policy.first_delay(self.settings, self.max_horizon)
         limit = policy.hint_limit(k, lb, cap)
-        quick = policy.planning_limits(deadline, len(agents), self._full_window_seconds(stage, lb, deadline))
+        saves = self._full_window_seconds(stage, lb, deadline)
+        quick = policy.planning_limits(deadline, len(agents), saves)
+        if saves is None:
+            limit = cap  # the bound's full window is out of reach: a quick plan at any horizon
         raised = [lb]  # the bound once the subsets have ruled out the horizons they can
 
         def raise_bound(bound: int) -> int:
