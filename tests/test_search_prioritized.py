@@ -162,3 +162,30 @@ def test_a_stage_with_no_quick_plan_in_reach_looks_up_to_the_cap(monkeypatch: py
     assert result.status is Status.OK and result.plan is not None, result.message
     assert validate(inst, result.plan).ok
     assert [(r.makespan, r.optimal) for r in result.stages] == [(5, True)]
+
+
+def test_when_the_bounds_full_window_is_out_of_reach_the_quick_plan_may_end_anywhere(
+    monkeypatch: pytest.MonkeyPatch,
+) -> None:
+    """A stage whose full window at the lower bound could not be grounded in time answers with
+    its quick plan, so the planners aim at any horizon up to the cap from the start; the answer
+    is still decided and valid (the window of the quick plan, then the search)."""
+    from dmapf.asp.fast.session import FastSession
+
+    rows = ["...@.", "@.@@.", "...@."]
+    agents = (Agent(1, (0, 0), (2, 2)), Agent(2, (2, 0), (0, 2)), Agent(3, (4, 0), (4, 1)))
+    inst = Instance(_grid(rows), agents)
+    limits: list[int] = []
+    hint_of = policy.prioritized_hint
+
+    def spy(*args: Any, **kwargs: Any) -> policy.Hint | None:
+        limits.append(args[5])
+        return hint_of(*args, **kwargs)
+
+    monkeypatch.setattr(FastSession, "_full_window_seconds", lambda self, stage, lb, deadline: None)
+    monkeypatch.setattr(policy, "prioritized_hint", spy)
+    result = run(inst, max_horizon=30)
+    assert limits == [30]
+    assert result.status is Status.OK and result.plan is not None, result.message
+    assert validate(inst, result.plan).ok
+    assert [(r.makespan, r.optimal) for r in result.stages] == [(5, True)]

@@ -11,7 +11,9 @@ which cells are grounded, and horizons below the prioritized plan's are still de
 full window (:mod:`dmapf.asp.fast`, which uses this module; it imports nothing from there).
 
 After a change, old agents first try their plan from before the change (it is conflict-free
-among them), then the new agents are planned around them.
+among them), then the new agents are planned around them. In stay mode an agent's arrival is
+bounded by the last visit to its goal of the agents before it, and an old agent kept to a tunnel
+or its remaining path goes before every agent whose goal it cannot avoid (:func:`must_pass`).
 """
 
 from __future__ import annotations
