@@ -6,33 +6,17 @@ exactly, the others find their way around them or are named as stuck; every plan
 from __future__ import annotations
 
 from dmapf.asp.fast.attempts import walker
-from dmapf.asp.fast.graphs import Graphs, StageAgent
-from dmapf.methods.spec import MethodSpec
-from dmapf.model import Agent, Grid, Instance, Plan, Traversal
+from dmapf.asp.fast.graphs import StageAgent
+from dmapf.model import Agent, Instance
 from dmapf.search import prioritized
 from dmapf.search.prioritized import Node
 from dmapf.validate import validate
-
-
-def _grid(rows: list[str]) -> Grid:
-    blocked = {(x, y) for y, row in enumerate(rows) for x, c in enumerate(row) if c == "@"}
-    return Grid(len(rows[0]), len(rows), frozenset(blocked))
-
-
-def _agents(inst: Instance) -> list[StageAgent]:
-    graphs = Graphs(inst.grid, MethodSpec())
-    return [graphs.stage_agent(a, a.start, inst.grid.obstacles, None, None) for a in inst.agents]
+from walkers import grid_of, plan_of, stage_agents
 
 
 def _nodes(sa: StageAgent, cells: list[tuple[int, int]]) -> list[Node]:
     where = {v: n for n, v in sa.graph.vertex.items()}
     return [where[c] for c in cells]
-
-
-def _plan(agents: list[StageAgent], paths: dict[int, list[Node]]) -> Plan:
-    return Plan.of(
-        Traversal(sa.agent.id, 0, tuple(sa.graph.vertex[n] for n in paths[sa.agent.id])) for sa in agents
-    )
 
 
 # a corridor of five cells with a bay under its middle
@@ -42,19 +26,19 @@ CORRIDOR = [".....", "@@.@@"]
 def test_the_others_step_aside_and_the_fixed_agent_keeps_its_nodes() -> None:
     """Agent 1 waits two steps, then walks the corridor left to right; agent 2, coming the other
     way, must wait in the bay until it has passed."""
-    inst = Instance(_grid(CORRIDOR), (Agent(1, (0, 0), (4, 0)), Agent(2, (4, 0), (0, 0))))
-    one, two = _agents(inst)
+    inst = Instance(grid_of(CORRIDOR), (Agent(1, (0, 0), (4, 0)), Agent(2, (4, 0), (0, 0))))
+    one, two = stage_agents(inst)
     fixed = _nodes(one, [(0, 0), (0, 0), (0, 0), (1, 0), (2, 0), (3, 0), (4, 0)])
     paths, stuck = prioritized.extend([walker(one, fixed)], [walker(two)], 0, 10, stay=True, following=False)
     assert stuck == [] and paths is not None
     assert paths[1] == fixed
-    assert validate(inst, _plan([one, two], paths)).ok
+    assert validate(inst, plan_of([one, two], paths)).ok
 
 
 def test_an_agent_with_no_way_around_is_named_stuck() -> None:
     """Without the bay agent 2 can never let agent 1 pass: it is named, and no plan is returned."""
-    inst = Instance(_grid(["....."]), (Agent(1, (0, 0), (4, 0)), Agent(2, (4, 0), (0, 0))))
-    one, two = _agents(inst)
+    inst = Instance(grid_of(["....."]), (Agent(1, (0, 0), (4, 0)), Agent(2, (4, 0), (0, 0))))
+    one, two = stage_agents(inst)
     fixed = _nodes(one, [(0, 0), (1, 0), (2, 0), (3, 0), (4, 0)])
     paths, stuck = prioritized.extend([walker(one, fixed)], [walker(two)], 0, 10, stay=True, following=False)
     assert paths is None and stuck == [2]
@@ -62,8 +46,8 @@ def test_an_agent_with_no_way_around_is_named_stuck() -> None:
 
 def test_a_fixed_agent_whose_nodes_are_taken_is_named() -> None:
     """Two fixed agents whose nodes meet at the same cell at the same time: the second is named."""
-    inst = Instance(_grid(CORRIDOR), (Agent(1, (0, 0), (2, 0)), Agent(2, (4, 0), (2, 0))))
-    one, two = _agents(inst)
+    inst = Instance(grid_of(CORRIDOR), (Agent(1, (0, 0), (2, 0)), Agent(2, (4, 0), (2, 0))))
+    one, two = stage_agents(inst)
     a = _nodes(one, [(0, 0), (1, 0), (2, 0)])
     b = _nodes(two, [(4, 0), (3, 0), (2, 0)])
     paths, stuck = prioritized.extend([walker(one, a), walker(two, b)], [], 0, 10, stay=True, following=False)

@@ -14,31 +14,13 @@ from hypothesis import strategies as st
 
 from dmapf.asp.fast import attempts as policy
 from dmapf.asp.fast.attempts import walker
-from dmapf.asp.fast.graphs import Graphs, StageAgent
-from dmapf.methods.spec import MethodSpec
+from dmapf.asp.fast.graphs import StageAgent
 from dmapf.model import Agent, Grid, Instance, Plan, Traversal, check_instance
 from dmapf.online import run
 from dmapf.search import prioritized
-from dmapf.search.prioritized import Node
 from dmapf.status import Status
 from dmapf.validate import validate
-
-
-def _grid(rows: list[str]) -> Grid:
-    blocked = {(x, y) for y, row in enumerate(rows) for x, c in enumerate(row) if c == "@"}
-    return Grid(len(rows[0]), len(rows), frozenset(blocked))
-
-
-def _agents(inst: Instance) -> list[StageAgent]:
-    graphs = Graphs(inst.grid, MethodSpec())
-    return [graphs.stage_agent(a, a.start, inst.grid.obstacles, None, None) for a in inst.agents]
-
-
-def _plan(agents: list[StageAgent], paths: dict[int, list[Node]]) -> Plan:
-    return Plan.of(
-        Traversal(sa.agent.id, 0, tuple(sa.graph.vertex[n] for n in paths[sa.agent.id])) for sa in agents
-    )
-
+from walkers import grid_of, plan_of, stage_agents
 
 # a corridor of five cells with a bay under its middle
 CORRIDOR = [".....", "@@.@@"]
@@ -47,9 +29,9 @@ CORRIDOR = [".....", "@@.@@"]
 def test_the_cells_every_way_passes() -> None:
     """In the corridor every inner cell must be passed (the bay is no way around); on an open
     grid of two rows none must."""
-    one = _agents(Instance(_grid(CORRIDOR), (Agent(1, (0, 0), (4, 0)),)))[0]
+    one = stage_agents(Instance(grid_of(CORRIDOR), (Agent(1, (0, 0), (4, 0)),)))[0]
     assert prioritized.must_pass(walker(one)) == {(1, 0), (2, 0), (3, 0)}
-    open_ = _agents(Instance(_grid([".....", "....."]), (Agent(1, (0, 0), (4, 0)),)))[0]
+    open_ = stage_agents(Instance(grid_of([".....", "....."]), (Agent(1, (0, 0), (4, 0)),)))[0]
     assert prioritized.must_pass(walker(open_)) == set()
 
 
@@ -83,7 +65,7 @@ def test_the_cut_vertices_are_the_cells_without_which_there_is_no_way(data: st.D
     start = data.draw(st.sampled_from(free))
     goal = data.draw(st.sampled_from([c for c in free if c != start]))
     inst = Instance(Grid(w, h, blocked), (Agent(1, start, goal),))
-    sa = _agents(inst)[0]
+    sa = stage_agents(inst)[0]
     expected = (
         _brute_must_pass(sa)
         if goal in {sa.graph.vertex[n] for n in sa.dgoal} and sa.graph.begin in sa.dgoal
@@ -94,8 +76,8 @@ def test_the_cut_vertices_are_the_cells_without_which_there_is_no_way(data: st.D
 
 def test_a_goal_held_for_good_is_refused_without_a_search() -> None:
     """Stay mode: once an agent stops on a cell for good nobody else may finish there."""
-    inst = Instance(_grid(["....."]), (Agent(1, (0, 0), (2, 0)), Agent(2, (4, 0), (2, 0))))
-    _, two = _agents(inst)
+    inst = Instance(grid_of(["....."]), (Agent(1, (0, 0), (2, 0)), Agent(2, (4, 0), (2, 0))))
+    _, two = stage_agents(inst)
     res = prioritized._Reservations(stay=True, following=False)
     res.book([(0, 0), (1, 0), (2, 0)], 0, 1)
     path, expanded = prioritized._astar(walker(two), res, 0, 50, 10_000)
@@ -105,8 +87,8 @@ def test_a_goal_held_for_good_is_refused_without_a_search() -> None:
 def test_the_arrival_waits_for_the_goals_last_visitor() -> None:
     """Agent 2's goal is the corridor's middle; agent 1 crosses it at time 5. Agent 2 waits in
     the bay and stops on its goal at 6, the earliest it may, and the plan is valid."""
-    inst = Instance(_grid(CORRIDOR), (Agent(1, (0, 0), (4, 0)), Agent(2, (2, 1), (2, 0))))
-    _, two = _agents(inst)
+    inst = Instance(grid_of(CORRIDOR), (Agent(1, (0, 0), (4, 0)), Agent(2, (2, 1), (2, 0))))
+    _, two = stage_agents(inst)
     res = prioritized._Reservations(stay=True, following=False)
     cells = [(0, 0), (0, 0), (0, 0), (0, 0), (1, 0), (2, 0), (3, 0), (4, 0)]
     res.book(cells, 0, 1)
@@ -121,8 +103,8 @@ def test_an_agent_that_must_pass_a_goal_goes_before_its_owner() -> None:
     old agent in a tunnel is) must cross that cell. Planned first, agent 2 would hold it for
     good and box agent 1 in; with the precedence agent 1 goes first and the first pass has a
     plan, which the validator accepts."""
-    inst = Instance(_grid(CORRIDOR), (Agent(1, (0, 0), (4, 0)), Agent(2, (2, 1), (2, 0))))
-    one, two = _agents(inst)
+    inst = Instance(grid_of(CORRIDOR), (Agent(1, (0, 0), (4, 0)), Agent(2, (2, 1), (2, 0))))
+    one, two = stage_agents(inst)
     w1, w2 = replace(walker(one), confined=True), walker(two)  # agent 1 kept to the corridor
     before = prioritized._precedence([w1, w2], stay=True)
     assert before == {2: [w1]}
@@ -134,7 +116,7 @@ def test_an_agent_that_must_pass_a_goal_goes_before_its_owner() -> None:
     assert order == [w1, w2]
     out, stuck, _ = prioritized._one_pass(order, 0, 20, 10_000, True, False)
     assert out is not None and stuck is None
-    assert validate(inst, _plan([one, two], out)).ok
+    assert validate(inst, plan_of([one, two], out)).ok
 
 
 def test_a_stage_with_no_quick_plan_in_reach_looks_up_to_the_cap(monkeypatch: pytest.MonkeyPatch) -> None:
@@ -143,7 +125,7 @@ def test_a_stage_with_no_quick_plan_in_reach_looks_up_to_the_cap(monkeypatch: py
     horizon cap, gets one, and the search still proves the makespan."""
     rows = ["...@.", "@.@@.", "...@."]
     agents = (Agent(1, (0, 0), (2, 2)), Agent(2, (2, 0), (0, 2)), Agent(3, (4, 0), (4, 1)))
-    inst = Instance(_grid(rows), agents)
+    inst = Instance(grid_of(rows), agents)
     check_instance(inst)
     limits: list[int] = []
     found: list[int | None] = []
@@ -174,7 +156,7 @@ def test_when_the_bounds_full_window_is_out_of_reach_the_quick_plan_may_end_anyw
 
     rows = ["...@.", "@.@@.", "...@."]
     agents = (Agent(1, (0, 0), (2, 2)), Agent(2, (2, 0), (0, 2)), Agent(3, (4, 0), (4, 1)))
-    inst = Instance(_grid(rows), agents)
+    inst = Instance(grid_of(rows), agents)
     limits: list[int] = []
     hint_of = policy.prioritized_hint
 
