@@ -221,34 +221,11 @@ def must_pass(w: Walker) -> set[Vertex]:
     return out
 
 
-def cut_vertices(links: dict[Node, list[Node]], vertex: dict[Node, Vertex]) -> set[Vertex]:
-    """The vertices of a graph whose removal disconnects it (each component searched once)."""
-    out: set[Vertex] = set()
-    seen: set[Node] = set()
-    for root in links:
-        if root in seen:
-            continue
-        disc, low, parent = _low_points(root, links, links)
-        seen.update(disc)
-        children = 0
-        for n, up in parent.items():
-            if up is None:
-                continue
-            if up == root:
-                children += 1
-            elif low[n] >= disc[up] and (v := vertex.get(up)) is not None:
-                out.add(v)
-        if children > 1 and (v := vertex.get(root)) is not None:
-            out.add(v)
-    return out
-
-
 def _precedence(walkers: Sequence[Walker], stay: bool) -> dict[int, list[Walker]]:
     """Stay mode: for each walker, the confined ones that must pass its goal on every way they
     have, so that they go before it (once it is planned its goal is held, and they could not
-    pass). Walkers that share a graph search it once for cut vertices, and themselves only if one
-    of those is a goal. Walkers on the whole grid are left out: their cut vertices are few, and
-    ordering by them made cooperative A* fail more often on room (docs/benchmarks.md)."""
+    pass). Walkers on the whole grid are left out: their cut vertices are few, and ordering by
+    them made cooperative A* fail more often on room (docs/benchmarks.md)."""
     passers = [w for w in walkers if w.confined]
     if not stay or not passers:
         return {}
@@ -257,18 +234,12 @@ def _precedence(walkers: Sequence[Walker], stay: bool) -> dict[int, list[Walker]
         v = w.vertex.get(w.goal)
         if v is not None:
             by_goal[v] = w
-    shared: dict[int, list[Walker]] = {}
-    for w in passers:
-        shared.setdefault(id(w.vertex), []).append(w)  # a tunnel's nodes, shared by its walkers
     out: dict[int, list[Walker]] = {}
-    for group in shared.values():
-        if len(group) > 1 and by_goal.keys().isdisjoint(cut_vertices(group[0].links, group[0].vertex)):
-            continue  # no goal is a cut vertex of their graph: none must pass one
-        for w in group:
-            for v in must_pass(w):
-                owner = by_goal.get(v)
-                if owner is not None and owner is not w:
-                    out.setdefault(owner.id, []).append(w)
+    for w in passers:  # each on its own small graph: its tunnel or its remaining path
+        for v in must_pass(w):
+            owner = by_goal.get(v)
+            if owner is not None and owner is not w:
+                out.setdefault(owner.id, []).append(w)
     return out
 
 
