@@ -1,12 +1,14 @@
 """Cooperative A* (dmapf.search.prioritized) in stay mode: the goal's last visitor bounds the
-arrival, agents that must pass another's goal go before it, and a stage whose quick plans find
-nothing within their reach looks for one up to the horizon cap. Every plan is validated.
+arrival, a goal in a pocket closed by other goals is not searched for past the closing, agents
+that must pass another's goal go before it, and a stage whose quick plans find nothing within
+their reach looks for one up to the horizon cap. Every plan is validated.
 """
 
 from __future__ import annotations
 
 from dataclasses import replace
 from typing import Any
+from unittest.mock import patch
 
 import pytest
 from hypothesis import given, settings
@@ -171,3 +173,57 @@ def test_when_the_bounds_full_window_is_out_of_reach_the_quick_plan_may_end_anyw
     assert result.status is Status.OK and result.plan is not None, result.message
     assert validate(inst, result.plan).ok
     assert [(r.makespan, r.optimal) for r in result.stages] == [(5, True)]
+
+
+def test_a_goal_in_a_pocket_is_not_searched_for_after_the_pocket_closes() -> None:
+    """Agent 2's goal is the bay, whose one way in is agent 1's goal, held from time 2. Agent 2
+    starts three steps away and cannot be in the bay by then: A* stops at the closing instead of
+    searching every cell up to its limit (as it does without the pocket). Starting a step
+    nearer, agent 2 gets in first; the plan is valid."""
+    inst = Instance(grid_of(CORRIDOR), (Agent(1, (0, 0), (2, 0)), Agent(2, (4, 0), (2, 1))))
+    _, two = stage_agents(inst)
+    res = prioritized._Reservations(stay=True, following=False)
+    cells = [(0, 0), (1, 0), (2, 0)]
+    res.book(cells, 0, 1)
+    assert prioritized._pocket(walker(two), res.hold) == ({two.graph.goal}, 2)
+    path, expanded = prioritized._astar(walker(two), res, 0, 200, 100_000)
+    assert path is None and expanded < 30
+    with patch.object(prioritized, "_pocket", lambda w, hold: None):  # no pocket ever
+        path, unpruned = prioritized._astar(walker(two), res, 0, 200, 100_000)
+    assert path is None and unpruned > 10 * expanded
+    near = Instance(grid_of(CORRIDOR), (Agent(1, (0, 0), (2, 0)), Agent(2, (3, 0), (2, 1))))
+    _, two = stage_agents(near)
+    path, _ = prioritized._astar(walker(two), res, 0, 200, 100_000)
+    assert path is not None and len(path) - 1 == 2
+    plan = Plan.of([Traversal(1, 0, tuple(cells)), Traversal(2, 0, tuple(two.graph.vertex[n] for n in path))])
+    assert validate(near, plan).ok
+
+
+@settings(max_examples=150, deadline=None)
+@given(st.data())
+def test_the_pocket_cuts_no_path(data: st.DataObject) -> None:
+    """Hypothesis: on small grids, around other agents' random walks that end on their goals,
+    A* finds a path of the same length with the pocket as without (it only drops states from
+    which the goal is out of reach for good)."""
+    w, h = data.draw(st.integers(2, 5)), data.draw(st.integers(1, 4))
+    cells = [(x, y) for y in range(h) for x in range(w)]
+    blocked = frozenset(data.draw(st.sets(st.sampled_from(cells), max_size=len(cells) - 2)))
+    free = [c for c in cells if c not in blocked]
+    start = data.draw(st.sampled_from(free))
+    goal = data.draw(st.sampled_from([c for c in free if c != start]))
+    grid = Grid(w, h, blocked)
+    sa = stage_agents(Instance(grid, (Agent(1, start, goal),)))[0]
+    res = prioritized._Reservations(stay=True, following=data.draw(st.booleans()))
+    for other in range(2, 2 + data.draw(st.integers(0, 3))):
+        walk = [data.draw(st.sampled_from(free))]
+        for _ in range(data.draw(st.integers(0, 6))):
+            x, y = walk[-1]
+            around = [c for c in ((x, y), (x + 1, y), (x - 1, y), (x, y + 1), (x, y - 1)) if c in free]
+            walk.append(data.draw(st.sampled_from(around)))
+        res.book(walk, 0, other)
+    pruned, _ = prioritized._astar(walker(sa), res, 0, 12, 100_000)
+    with patch.object(prioritized, "_pocket", lambda w, hold: None):
+        plain, _ = prioritized._astar(walker(sa), res, 0, 12, 100_000)
+    assert (pruned is None) == (plain is None)
+    if pruned is not None and plain is not None:
+        assert len(pruned) == len(plain)

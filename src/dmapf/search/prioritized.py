@@ -12,8 +12,10 @@ full window (:mod:`dmapf.asp.fast`, which uses this module; it imports nothing f
 
 After a change, old agents first try their plan from before the change (it is conflict-free
 among them), then the new agents are planned around them. In stay mode an agent's arrival is
-bounded by the last visit to its goal of the agents before it, and an old agent kept to a tunnel
-or its remaining path goes before every agent whose goal it cannot avoid (:func:`must_pass`).
+bounded by the last visit to its goal of the agents before it, no state is searched from which
+its goal is closed off for good by their goals (:func:`_pocket`), and an old agent kept to a
+tunnel or its remaining path goes before every agent whose goal it cannot avoid
+(:func:`must_pass`).
 """
 
 from __future__ import annotations
@@ -45,6 +47,9 @@ ROUND_RESTARTS = 20
 SEED_PRIME = 7919
 # How often (in A* expansions) the search looks at the clock when it has a deadline.
 CLOCK_EVERY = 1024
+# The largest pocket around a goal that A* looks for (see _pocket): a few cells closed by other
+# agents' goals; past this size a goal is taken to be open (finding out costs more than it saves).
+POCKET = 64
 
 
 @dataclass
@@ -60,6 +65,17 @@ class Walker:
     preferred: Sequence[Node] | None = None  # nodes from the stage's time on, tried first
     confined: bool = False  # kept to a tunnel or to its remaining path: it cannot go around
     _successors: dict[Node, list[tuple[Node, Vertex | None, int]]] = field(default_factory=dict, repr=False)
+    _predecessors: dict[Node, list[Node]] | None = field(default=None, repr=False)
+
+    def predecessors(self, n: Node) -> list[Node]:
+        """The nodes with a link to ``n`` (the links inverted once per walker)."""
+        if self._predecessors is None:
+            inverse: dict[Node, list[Node]] = {}
+            for a, outs in self.links.items():
+                for b in outs:
+                    inverse.setdefault(b, []).append(a)
+            self._predecessors = inverse
+        return self._predecessors.get(n, [])
 
     def successors(self, n: Node) -> list[tuple[Node, Vertex | None, int]]:
         """The nodes after ``n`` (itself first: a wait) that reach its goal,
@@ -146,10 +162,18 @@ def plan(
     best: dict[int, list[Node]] | None = None
     best_end = limit + 1
     left = budget
+    tried: set[tuple[int, ...]] = set()
     for rest, restarts in rounds:
         promoted: list[Walker] = []  # in front of the rest, the first promoted first
         order = _respect(rest, first)
         for _ in range(restarts + 1):
+            key = tuple(w.id for w in order)
+            if key in tried:  # a pass is the same for the same order: this round has nothing new
+                passes -= 1  # counted as a pass, so that a team with few orders ends too
+                if passes <= 0:
+                    return best
+                break
+            tried.add(key)
             out, stuck, used = _one_pass(order, k, limit, left, stay, following, deadline)
             left -= used
             passes -= 1
@@ -379,7 +403,9 @@ def _astar(
     w: Walker, res: _Reservations, k: int, limit: int, budget: int, deadline: float | None = None
 ) -> tuple[list[Node] | None, int]:
     """Space-time A* from (begin, k) to the goal, the distance to the goal as heuristic; None when
-    it finds no path within ``budget`` expansions or by ``deadline``."""
+    it finds no path within ``budget`` expansions or by ``deadline``. In stay mode the arrival is
+    bounded below by the goal's last visitor, and a goal in a pocket is not searched for from
+    outside the pocket once it is closed (:func:`_pocket`)."""
     goal_v = w.vertex.get(w.goal)
     if w.begin not in w.dgoal or not res.can_move(None, w.vertex.get(w.begin), k):
         return None, 0  # cannot reach its goal, or the ones before it need its start (following)
@@ -392,6 +418,15 @@ def _astar(
         earliest = res.last.get(goal_v, -1) + 1 + (1 if res.following else 0)
         if earliest > limit:
             return None, 0
+    # a goal in a pocket (_pocket): no state outside it once it is closed (never, by default)
+    inside: Container[Node] = frozenset()
+    sealed = limit + 1
+    if res.stay and goal_v is not None:
+        pocket = _pocket(w, res.hold)
+        if pocket is not None:
+            inside, sealed = pocket
+            if k >= sealed and w.begin not in inside:
+                return None, 0
     successors, can_move = w.successors, res.can_move
     start = (w.begin, k)
     parent: dict[tuple[Node, int], tuple[Node, int] | None] = {start: None}
@@ -423,12 +458,37 @@ def _astar(
                 continue
             if f < earliest:
                 f = earliest
+            if t1 >= sealed and m not in inside:
+                continue  # every way from m to the goal is held for good by now
             if not can_move(u, v, t1):
                 continue
             parent[(m, t1)] = (n, t)
             tie += 1
             push(heap, (f, -t1, tie, m, t1))
     return None, expanded
+
+
+def _pocket(w: Walker, hold: dict[Vertex, int]) -> tuple[set[Node], int] | None:
+    """Stay mode: the nodes of ``w``'s graph that reach its goal without crossing a vertex held
+    for good (``hold``), and the time from which every way into them is held; None when they are
+    more than POCKET (the goal is not in a pocket that agents at their goals close)."""
+    inside = {w.goal}
+    sealed = -1
+    todo = [w.goal]
+    while todo:
+        n = todo.pop()
+        for m in w.predecessors(n):
+            if m in inside:
+                continue
+            v = w.vertex.get(m)
+            if v is not None and v in hold:
+                sealed = max(sealed, hold[v])
+                continue
+            inside.add(m)
+            if len(inside) > POCKET:
+                return None
+            todo.append(m)
+    return inside, sealed
 
 
 def expired(deadline: float | None) -> bool:
