@@ -16,7 +16,8 @@ from hypothesis import strategies as st
 
 from dmapf.asp.fast import attempts as policy
 from dmapf.asp.fast.attempts import walker
-from dmapf.asp.fast.graphs import StageAgent
+from dmapf.asp.fast.graphs import Graphs, StageAgent
+from dmapf.methods.spec import MethodSpec
 from dmapf.model import Agent, Grid, Instance, Plan, Traversal, check_instance
 from dmapf.online import run
 from dmapf.search import prioritized
@@ -221,7 +222,15 @@ def test_the_pocket_cuts_no_path(data: st.DataObject) -> None:
             around = [c for c in ((x, y), (x + 1, y), (x - 1, y), (x, y + 1), (x, y - 1)) if c in free]
             walk.append(data.draw(st.sampled_from(around)))
         res.book(walk, 0, other)
-    pruned, _ = prioritized._astar(walker(sa), res, 0, 12, 100_000)
+    one = walker(sa)
+    assert one.symmetric
+    inverse = replace(one, symmetric=False)  # the links inverted in full
+    assert all(sorted(one.predecessors(n)) == sorted(inverse.predecessors(n)) for n in one.links)
+    outside = walker(Graphs(grid, MethodSpec()).stage_agent(sa.agent, None, blocked, None, None))
+    assert outside.symmetric and outside.begin not in outside.vertex  # waiting outside
+    inverse = replace(outside, symmetric=False)
+    assert all(sorted(outside.predecessors(n)) == sorted(inverse.predecessors(n)) for n in outside.links)
+    pruned, _ = prioritized._astar(one, res, 0, 12, 100_000)
     with patch.object(prioritized, "_pocket", lambda w, hold: None):
         plain, _ = prioritized._astar(walker(sa), res, 0, 12, 100_000)
     assert (pruned is None) == (plain is None)

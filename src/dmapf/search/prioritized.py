@@ -64,17 +64,23 @@ class Walker:
     dgoal: dict[Node, int]
     preferred: Sequence[Node] | None = None  # nodes from the stage's time on, tried first
     confined: bool = False  # kept to a tunnel or to its remaining path: it cannot go around
+    symmetric: bool = False  # its links go both ways, but those from nodes outside the grid
     _successors: dict[Node, list[tuple[Node, Vertex | None, int]]] = field(default_factory=dict, repr=False)
     _predecessors: dict[Node, list[Node]] | None = field(default=None, repr=False)
 
     def predecessors(self, n: Node) -> list[Node]:
-        """The nodes with a link to ``n`` (the links inverted once per walker)."""
+        """The nodes with a link to ``n``: the links inverted once per walker, or, if they go
+        both ways, ``n``'s own and the ways in from outside (a grid of a thousand cells is not
+        inverted for each of hundreds of agents)."""
         if self._predecessors is None:
             inverse: dict[Node, list[Node]] = {}
             for a, outs in self.links.items():
-                for b in outs:
-                    inverse.setdefault(b, []).append(a)
+                if not self.symmetric or a not in self.vertex:
+                    for b in outs:
+                        inverse.setdefault(b, []).append(a)
             self._predecessors = inverse
+        if self.symmetric and n in self.vertex:
+            return [*self.links.get(n, ()), *self._predecessors.get(n, ())]
         return self._predecessors.get(n, [])
 
     def successors(self, n: Node) -> list[tuple[Node, Vertex | None, int]]:

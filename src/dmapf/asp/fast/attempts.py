@@ -372,7 +372,10 @@ def walker(sa: StageAgent, preferred: list[Node] | None = None) -> prioritized.W
     the nodes it prefers to keep to (``preferred``, e.g. :func:`previous_nodes`)."""
     g = sa.graph
     confined = g.along_path or g.restriction != ""
-    return prioritized.Walker(sa.agent.id, g.begin, g.goal, g.links, g.vertex, sa.dgoal, preferred, confined)
+    symmetric = g.cells is not None  # the grid's or a tunnel's links, and the way in from outside
+    return prioritized.Walker(
+        sa.agent.id, g.begin, g.goal, g.links, g.vertex, sa.dgoal, preferred, confined, symmetric
+    )
 
 
 def previous_nodes(grid: Grid, sa: StageAgent, k: int, last_plan: Plan | None) -> list[Node] | None:
