@@ -236,3 +236,21 @@ def test_the_pocket_cuts_no_path(data: st.DataObject) -> None:
     assert (pruned is None) == (plain is None)
     if pruned is not None and plain is not None:
         assert len(pruned) == len(plain)
+
+
+def test_each_order_is_planned_once() -> None:
+    """Two agents that must swap in a corridor have no plan: promotion gives the same two orders
+    again and again, and each is planned once (the walker it got stuck on is remembered); the
+    call still ends, after its passes."""
+    inst = Instance(grid_of(["..."]), (Agent(1, (0, 0), (2, 0)), Agent(2, (2, 0), (0, 0))))
+    walkers = [walker(sa) for sa in stage_agents(inst)]
+    orders: list[tuple[int, ...]] = []
+    one_pass = prioritized._one_pass
+
+    def spy(order: list[prioritized.Walker], *args: Any) -> Any:
+        orders.append(tuple(w.id for w in order))
+        return one_pass(order, *args)
+
+    with patch.object(prioritized, "_one_pass", spy):
+        assert prioritized.plan(walkers, 0, 20, stay=True, following=False) is None
+    assert sorted(orders) == [(1, 2), (2, 1)]

@@ -168,29 +168,28 @@ def plan(
     best: dict[int, list[Node]] | None = None
     best_end = limit + 1
     left = budget
-    tried: set[tuple[int, ...]] = set()
+    # a pass is the same for the same order: each order is planned once, and the walker it got
+    # stuck on (or that arrived last) is remembered for when promotions give it again
+    stuck_on: dict[tuple[int, ...], Walker] = {}
     for rest, restarts in rounds:
         promoted: list[Walker] = []  # in front of the rest, the first promoted first
         order = _respect(rest, first)
         for _ in range(restarts + 1):
             key = tuple(w.id for w in order)
-            if key in tried:  # a pass is the same for the same order: this round has nothing new
-                passes -= 1  # counted as a pass, so that a team with few orders ends too
-                if passes <= 0:
-                    return best
-                break
-            tried.add(key)
-            out, stuck, used = _one_pass(order, k, limit, left, stay, following, deadline)
-            left -= used
+            stuck = stuck_on.get(key)
             passes -= 1
-            if out is not None:
-                end = k + max((len(p) - 1 for p in out.values()), default=0)
-                if end < best_end:
-                    best, best_end = out, end
-                if target is None or end <= target:
-                    return best
-                stuck = max(order, key=lambda w: len(out[w.id]))
-            assert stuck is not None
+            if stuck is None:
+                out, stuck, used = _one_pass(order, k, limit, left, stay, following, deadline)
+                left -= used
+                if out is not None:
+                    end = k + max((len(p) - 1 for p in out.values()), default=0)
+                    if end < best_end:
+                        best, best_end = out, end
+                    if target is None or end <= target:
+                        return best
+                    stuck = max(order, key=lambda w: len(out[w.id]))
+                assert stuck is not None
+                stuck_on[key] = stuck
             if left <= 0 or passes <= 0 or expired(deadline):
                 return best
             if order[0] is stuck:
