@@ -18,7 +18,7 @@ from dmapf.asp.fast import attempts as policy
 from dmapf.asp.fast.attempts import walker
 from dmapf.asp.fast.graphs import Graphs, StageAgent
 from dmapf.methods.spec import MethodSpec
-from dmapf.model import Agent, Grid, Instance, Plan, Traversal, check_instance
+from dmapf.model import Agent, Grid, Instance, Plan, Traversal, Vertex, check_instance
 from dmapf.online import run
 from dmapf.search import prioritized
 from dmapf.status import Status
@@ -56,18 +56,25 @@ def _brute_must_pass(sa: StageAgent) -> set[tuple[int, int]]:
     return out
 
 
-@settings(max_examples=200, deadline=None)
-@given(st.data())
-def test_the_cut_vertices_are_the_cells_without_which_there_is_no_way(data: st.DataObject) -> None:
-    """Hypothesis: on small grids with random obstacles, the depth-first search's cut vertices
-    are exactly the cells whose removal leaves the goal out of reach."""
-    w, h = data.draw(st.integers(2, 6)), data.draw(st.integers(1, 5))
+def _small_grid(data: st.DataObject, width: int, height: int) -> tuple[Grid, Vertex, Vertex, list[Vertex]]:
+    """A grid of at most ``width`` x ``height`` cells with random obstacles, a start and a goal
+    apart on it, and its free cells."""
+    w, h = data.draw(st.integers(2, width)), data.draw(st.integers(1, height))
     cells = [(x, y) for y in range(h) for x in range(w)]
     blocked = frozenset(data.draw(st.sets(st.sampled_from(cells), max_size=len(cells) - 2)))
     free = [c for c in cells if c not in blocked]
     start = data.draw(st.sampled_from(free))
     goal = data.draw(st.sampled_from([c for c in free if c != start]))
-    inst = Instance(Grid(w, h, blocked), (Agent(1, start, goal),))
+    return Grid(w, h, blocked), start, goal, free
+
+
+@settings(max_examples=200, deadline=None)
+@given(st.data())
+def test_the_cut_vertices_are_the_cells_without_which_there_is_no_way(data: st.DataObject) -> None:
+    """Hypothesis: on small grids with random obstacles, the depth-first search's cut vertices
+    are exactly the cells whose removal leaves the goal out of reach."""
+    grid, start, goal, _ = _small_grid(data, 6, 5)
+    inst = Instance(grid, (Agent(1, start, goal),))
     sa = stage_agents(inst)[0]
     expected = (
         _brute_must_pass(sa)
@@ -206,13 +213,8 @@ def test_the_pocket_cuts_no_path(data: st.DataObject) -> None:
     """Hypothesis: on small grids, around other agents' random walks that end on their goals,
     A* finds a path of the same length with the pocket as without (it only drops states from
     which the goal is out of reach for good)."""
-    w, h = data.draw(st.integers(2, 5)), data.draw(st.integers(1, 4))
-    cells = [(x, y) for y in range(h) for x in range(w)]
-    blocked = frozenset(data.draw(st.sets(st.sampled_from(cells), max_size=len(cells) - 2)))
-    free = [c for c in cells if c not in blocked]
-    start = data.draw(st.sampled_from(free))
-    goal = data.draw(st.sampled_from([c for c in free if c != start]))
-    grid = Grid(w, h, blocked)
+    grid, start, goal, free = _small_grid(data, 5, 4)
+    blocked = grid.obstacles
     sa = stage_agents(Instance(grid, (Agent(1, start, goal),)))[0]
     res = prioritized._Reservations(stay=True, following=data.draw(st.booleans()))
     for other in range(2, 2 + data.draw(st.integers(0, 3))):
