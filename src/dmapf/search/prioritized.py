@@ -426,7 +426,7 @@ def _astar(
     # a goal in a pocket (_pocket): no state outside it once it is closed (never, by default)
     inside: Container[Node] = frozenset()
     sealed = limit + 1
-    if res.stay and goal_v is not None:
+    if res.hold and goal_v is not None:  # stay mode, with goals held already: else no pocket
         pocket = _pocket(w, res.hold)
         if pocket is not None:
             inside, sealed = pocket
