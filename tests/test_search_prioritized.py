@@ -18,11 +18,12 @@ from dmapf.asp.fast import attempts as policy
 from dmapf.asp.fast.attempts import walker
 from dmapf.asp.fast.graphs import Graphs, StageAgent
 from dmapf.methods.spec import MethodSpec
-from dmapf.model import Agent, Grid, Instance, Plan, Traversal, Vertex, check_instance
+from dmapf.model import Agent, AtGoal, Grid, Instance, Plan, Traversal, Vertex, check_instance
 from dmapf.online import run
 from dmapf.search import prioritized
 from dmapf.status import Status
 from dmapf.validate import validate
+from test_properties import instances
 from walkers import grid_of, plan_of, stage_agents
 
 # a corridor of five cells with a bay under its middle
@@ -256,3 +257,37 @@ def test_each_order_is_planned_once() -> None:
     with patch.object(prioritized, "_one_pass", spy):
         assert prioritized.plan(walkers, 0, 20, stay=True, following=False) is None
     assert sorted(orders) == [(1, 2), (2, 1)]
+
+
+def test_a_walker_boxed_in_by_one_before_it_is_repaired() -> None:
+    """Planned first, agent 2 takes the corridor's middle for good and boxes agent 1 in. With a
+    repair, agent 2 steps back: planned again after agent 1, it waits in the bay until agent 1
+    has passed. The pass has a plan, which the validator accepts."""
+    inst = Instance(grid_of(CORRIDOR), (Agent(1, (0, 0), (4, 0)), Agent(2, (2, 1), (2, 0))))
+    one, two = stage_agents(inst)
+    w1, w2 = walker(one), walker(two)
+    out, stuck, _ = prioritized._one_pass([w2, w1], 0, 20, 10_000, True, False)
+    assert out is None and stuck is w1
+    out, stuck, _ = prioritized._one_pass([w2, w1], 0, 20, 10_000, True, False, repair=True)
+    assert out is not None and stuck is None
+    assert len(out[2]) > 2  # agent 2 waits for agent 1 now
+    assert validate(inst, plan_of([one, two], out)).ok
+
+
+@settings(max_examples=100, deadline=None, derandomize=True, database=None)
+@given(instances(), st.data())
+def test_a_repaired_pass_is_a_plan(inst: Instance, data: st.DataObject) -> None:
+    """Whatever the order and the rules at the goal, a pass with repairs gives a valid plan or
+    none; where the pass without repairs had one, it is the same (a repair only steps in for a
+    walker that found no path)."""
+    inst = Instance(inst.grid, inst.agents, (), inst.settings)
+    agents = stage_agents(inst)
+    order = data.draw(st.permutations([walker(sa) for sa in agents]))
+    stay, following = inst.settings.at_goal is AtGoal.STAY, inst.settings.following_conflicts
+    plain, _, _ = prioritized._one_pass(order, 0, 20, 100_000, stay, following)
+    repaired, _, _ = prioritized._one_pass(order, 0, 20, 100_000, stay, following, repair=True)
+    if plain is not None:
+        assert repaired == plain
+    if repaired is not None:
+        report = validate(inst, plan_of(agents, repaired))
+        assert report.ok, report.violations

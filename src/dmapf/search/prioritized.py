@@ -15,7 +15,8 @@ among them), then the new agents are planned around them. In stay mode an agent'
 bounded by the last visit to its goal of the agents before it, no state is searched from which
 its goal is closed off for good by their goals (:func:`_pocket`), and an old agent kept to a
 tunnel or its remaining path goes before every agent whose goal it cannot avoid
-(:func:`must_pass`).
+(:func:`must_pass`). While a call has no plan, an agent that finds no path gets a repair
+(:func:`_repair`): one planned before it near its goal steps back and is planned again after it.
 """
 
 from __future__ import annotations
@@ -50,6 +51,14 @@ CLOCK_EVERY = 1024
 # The largest pocket around a goal that A* looks for (see _pocket): a few cells closed by other
 # agents' goals; past this size a goal is taken to be open (finding out costs more than it saves).
 POCKET = 64
+# A repair (see _repair), tried while a call has no plan: a walker that finds no path has one of
+# at most REPAIR_TRIES walkers planned before it, those whose goal is within REPAIR_RADIUS steps
+# of its goal or who pass its goal (nearest first), planned again after it; each A* of a repair
+# at most REPAIR_EXPANSIONS. On the TC_W0 joins of docs/benchmarks.md, where old agents' goals
+# close a joining agent's goal off, one such repair is what a first plan needs.
+REPAIR_TRIES = 8
+REPAIR_RADIUS = 4
+REPAIR_EXPANSIONS = 5_000
 
 
 @dataclass
@@ -67,6 +76,18 @@ class Walker:
     symmetric: bool = False  # its links go both ways, but those from nodes outside the grid
     _successors: dict[Node, list[tuple[Node, Vertex | None, int]]] = field(default_factory=dict, repr=False)
     _predecessors: dict[Node, list[Node]] | None = field(default=None, repr=False)
+    _distance_at: dict[Vertex, int] | None = field(default=None, repr=False)
+
+    def distance_at(self, v: Vertex) -> int | None:
+        """The distance to the goal from ``v`` (its nearest node there), None if no node of ``v``
+        reaches the goal."""
+        if self._distance_at is None:
+            self._distance_at = {}
+            for n, d in self.dgoal.items():
+                u = self.vertex.get(n)
+                if u is not None and d < self._distance_at.get(u, d + 1):
+                    self._distance_at[u] = d
+        return self._distance_at.get(v)
 
     def predecessors(self, n: Node) -> list[Node]:
         """The nodes with a link to ``n``: the links inverted once per walker, or, if they go
@@ -158,7 +179,8 @@ def plan(
     three restarts the walkers with a preferred path yield: the others go first, and promotion
     starts afresh; when that cycles, orders shuffled (seeded: the same call plans the same) start
     further rounds. At most ``passes`` passes; the plan with the earliest last arrival is
-    returned. ``limit`` is the latest time any agent may arrive; ``budget`` caps the A*
+    returned. Until a pass has a plan, a walker that finds no path is repaired first
+    (:func:`_repair`). ``limit`` is the latest time any agent may arrive; ``budget`` caps the A*
     expansions of the whole call, so a hard instance costs little before the driver falls back
     to plain attempts; at ``deadline`` (a ``time.monotonic()`` value) the best plan so far is
     returned.
@@ -179,7 +201,9 @@ def plan(
             stuck = stuck_on.get(key)
             passes -= 1
             if stuck is None:
-                out, stuck, used = _one_pass(order, k, limit, left, stay, following, deadline)
+                # repairs only while no plan is known: afterwards a pass is to end earlier, and
+                # a promotion is the cheaper way to that
+                out, stuck, used = _one_pass(order, k, limit, left, stay, following, deadline, best is None)
                 left -= used
                 if out is not None:
                     end = k + max((len(p) - 1 for p in out.values()), default=0)
@@ -368,21 +392,89 @@ def _one_pass(
     stay: bool,
     following: bool,
     deadline: float | None = None,
+    repair: bool = False,
 ) -> tuple[dict[int, list[Node]] | None, Walker | None, int]:
-    """Plan the walkers in ``order``: their paths, or the walker that found none; A* expansions."""
+    """Plan the walkers in ``order``: their paths, or the walker that found none (with ``repair``,
+    none even after :func:`_repair`); A* expansions."""
     res = _Reservations(stay, following)
     out: dict[int, list[Node]] = {}
+    done: list[Walker] = []
     used = 0
     for w in order:
         path = _follow(w, res, k) if w.preferred is not None else None
         if path is None:
             path, n = _astar(w, res, k, limit, budget - used, deadline)
             used += n
+            if path is None and repair:
+                path, n = _repair(w, done, out, k, limit, budget - used, deadline, res)
+                used += n
+                if path is not None:
+                    res = _booked(done, out, k, stay, following)
             if path is None:
                 return None, w, used
         res.book([w.vertex.get(n) for n in path], k, w.id)
         out[w.id] = path
+        done.append(w)
     return out, None, used
+
+
+def _booked(
+    walkers: Sequence[Walker],
+    paths: dict[int, list[Node]],
+    k: int,
+    stay: bool,
+    following: bool,
+    skip: int | None = None,
+) -> _Reservations:
+    """The reservations of the walkers' paths, but ``skip``'s."""
+    res = _Reservations(stay, following)
+    for w in walkers:
+        if w.id != skip:
+            res.book([w.vertex.get(n) for n in paths[w.id]], k, w.id)
+    return res
+
+
+def _repair(
+    w: Walker,
+    done: Sequence[Walker],
+    paths: dict[int, list[Node]],
+    k: int,
+    limit: int,
+    budget: int,
+    deadline: float | None,
+    res: _Reservations,
+) -> tuple[list[Node] | None, int]:
+    """A path for ``w``, which found none around the walkers ``done`` before it, after one of them
+    steps back: planned without it, ``w`` finds a path, and then it finds one around all (it
+    waits for ``w`` to pass, say, instead of closing ``w``'s goal off). The first that does is
+    replanned in ``paths``. Tried: the walkers nearest ``w``'s goal (see REPAIR_TRIES); None
+    and the A* expansions when none does."""
+    goal = w.vertex.get(w.goal)
+    near: list[tuple[int, int, Walker]] = []
+    for b in done:
+        path = paths[b.id]
+        d = None if goal is None or goal not in {b.vertex.get(n) for n in path} else 0
+        if d is None and (end := b.vertex.get(path[-1])) is not None:
+            d = w.distance_at(end)
+        if d is not None and d <= REPAIR_RADIUS:
+            near.append((d, b.id, b))
+    near.sort(key=lambda x: x[:2])
+    used = 0
+    for _, _, b in near[:REPAIR_TRIES]:
+        if used >= budget or expired(deadline):
+            break
+        without = _booked(done, paths, k, res.stay, res.following, skip=b.id)
+        mine, n = _astar(w, without, k, limit, min(REPAIR_EXPANSIONS, budget - used), deadline)
+        used += n
+        if mine is None:
+            continue
+        without.book([w.vertex.get(x) for x in mine], k, w.id)
+        theirs, n = _astar(b, without, k, limit, min(REPAIR_EXPANSIONS, budget - used), deadline)
+        used += n
+        if theirs is not None:
+            paths[b.id] = theirs
+            return mine, used
+    return None, used
 
 
 def _follow(w: Walker, res: _Reservations, k: int) -> list[Node] | None:
