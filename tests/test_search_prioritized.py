@@ -247,16 +247,17 @@ def test_each_order_is_planned_once() -> None:
     call still ends, after its passes."""
     inst = Instance(grid_of(["..."]), (Agent(1, (0, 0), (2, 0)), Agent(2, (2, 0), (0, 0))))
     walkers = [walker(sa) for sa in stage_agents(inst)]
-    orders: list[tuple[int, ...]] = []
+    orders: list[tuple[tuple[int, ...], bool]] = []
     one_pass = prioritized._one_pass
 
     def spy(order: list[prioritized.Walker], *args: Any) -> Any:
-        orders.append(tuple(w.id for w in order))
+        orders.append((tuple(w.id for w in order), args[-1]))
         return one_pass(order, *args)
 
     with patch.object(prioritized, "_one_pass", spy):
         assert prioritized.plan(walkers, 0, 20, stay=True, following=False) is None
-    assert sorted(orders) == [(1, 2), (2, 1)]
+    # each once as it is, and once more with repairs when promotion gives it again
+    assert sorted(orders) == [((1, 2), False), ((1, 2), True), ((2, 1), False), ((2, 1), True)]
 
 
 def test_a_walker_boxed_in_by_one_before_it_is_repaired() -> None:
@@ -272,6 +273,22 @@ def test_a_walker_boxed_in_by_one_before_it_is_repaired() -> None:
     assert out is not None and stuck is None
     assert len(out[2]) > 2  # agent 2 waits for agent 1 now
     assert validate(inst, plan_of([one, two], out)).ok
+
+
+def test_where_promotion_gets_no_further_a_repair_finds_the_plan() -> None:
+    """Three agents on a small grid (found by a random search): every order that promotions and
+    shuffled rounds give leaves one agent without a path, and no plan is found without repairs.
+    An order given again is planned with repairs, and the plan it gives is valid."""
+    inst = Instance(
+        grid_of(["...", "..@", "@.@"]),
+        (Agent(1, (0, 1), (0, 0)), Agent(2, (1, 2), (1, 0)), Agent(3, (2, 0), (1, 1))),
+    )
+    agents = stage_agents(inst)
+    with patch.object(prioritized, "_repair", lambda *args: (None, 0)):
+        assert prioritized.plan([walker(sa) for sa in agents], 0, 12, stay=True, following=False) is None
+    out = prioritized.plan([walker(sa) for sa in agents], 0, 12, stay=True, following=False)
+    assert out is not None
+    assert validate(inst, plan_of(agents, out)).ok
 
 
 @settings(max_examples=100, deadline=None, derandomize=True, database=None)

@@ -15,8 +15,9 @@ among them), then the new agents are planned around them. In stay mode an agent'
 bounded by the last visit to its goal of the agents before it, no state is searched from which
 its goal is closed off for good by their goals (:func:`_pocket`), and an old agent kept to a
 tunnel or its remaining path goes before every agent whose goal it cannot avoid
-(:func:`must_pass`). While a call has no plan, an agent that finds no path gets a repair
-(:func:`_repair`): one planned before it near its goal steps back and is planned again after it.
+(:func:`must_pass`). Where promotion gets no further and no plan is known, an agent that finds
+no path gets a repair (:func:`_repair`): one planned before it near its goal steps back and is
+planned again after it.
 """
 
 from __future__ import annotations
@@ -51,11 +52,12 @@ CLOCK_EVERY = 1024
 # The largest pocket around a goal that A* looks for (see _pocket): a few cells closed by other
 # agents' goals; past this size a goal is taken to be open (finding out costs more than it saves).
 POCKET = 64
-# A repair (see _repair), tried while a call has no plan: a walker that finds no path has one of
-# at most REPAIR_TRIES walkers planned before it, those whose goal is within REPAIR_RADIUS steps
-# of its goal or who pass its goal (nearest first), planned again after it; each A* of a repair
-# at most REPAIR_EXPANSIONS. On the TC_W0 joins of docs/benchmarks.md, where old agents' goals
-# close a joining agent's goal off, one such repair is what a first plan needs.
+# A repair (see _repair), tried where promotion gets no further while a call has no plan: a
+# walker that finds no path has one of at most REPAIR_TRIES walkers planned before it, those
+# whose goal is within REPAIR_RADIUS steps of its goal or who pass its goal (nearest first),
+# planned again after it; each A* of a repair at most REPAIR_EXPANSIONS. On the TC_W0 joins of
+# docs/benchmarks.md, where old agents' goals close a joining agent's goal off, one such repair
+# is what a first plan needs.
 REPAIR_TRIES = 8
 REPAIR_RADIUS = 4
 REPAIR_EXPANSIONS = 5_000
@@ -179,11 +181,11 @@ def plan(
     three restarts the walkers with a preferred path yield: the others go first, and promotion
     starts afresh; when that cycles, orders shuffled (seeded: the same call plans the same) start
     further rounds. At most ``passes`` passes; the plan with the earliest last arrival is
-    returned. Until a pass has a plan, a walker that finds no path is repaired first
-    (:func:`_repair`). ``limit`` is the latest time any agent may arrive; ``budget`` caps the A*
-    expansions of the whole call, so a hard instance costs little before the driver falls back
-    to plain attempts; at ``deadline`` (a ``time.monotonic()`` value) the best plan so far is
-    returned.
+    returned. An order that promotions give again is, while no plan is known, planned once
+    more with repairs (:func:`_repair`). ``limit`` is the latest time any agent may arrive;
+    ``budget`` caps the A* expansions of the whole call, so a hard instance costs little before
+    the driver falls back to plain attempts; at ``deadline`` (a ``time.monotonic()`` value) the
+    best plan so far is returned.
     """
     first = _precedence(walkers, stay)
     rounds = _orders(walkers, random.Random(k * SEED_PRIME + len(walkers)))
@@ -193,6 +195,7 @@ def plan(
     # a pass is the same for the same order: each order is planned once, and the walker it got
     # stuck on (or that arrived last) is remembered for when promotions give it again
     stuck_on: dict[tuple[int, ...], Walker] = {}
+    repaired: set[tuple[int, ...]] = set()
     for rest, restarts in rounds:
         promoted: list[Walker] = []  # in front of the rest, the first promoted first
         order = _respect(rest, first)
@@ -200,10 +203,14 @@ def plan(
             key = tuple(w.id for w in order)
             stuck = stuck_on.get(key)
             passes -= 1
-            if stuck is None:
-                # repairs only while no plan is known: afterwards a pass is to end earlier, and
-                # a promotion is the cheaper way to that
-                out, stuck, used = _one_pass(order, k, limit, left, stay, following, deadline, best is None)
+            # an order that promotions give again cannot get further by promotion: while no
+            # plan is known, it is planned once more with repairs (a promotion is cheaper, and
+            # a plan known already is to be improved on, not repaired)
+            repair = stuck is not None and best is None and key not in repaired
+            if stuck is None or repair:
+                if repair:
+                    repaired.add(key)
+                out, stuck, used = _one_pass(order, k, limit, left, stay, following, deadline, repair)
                 left -= used
                 if out is not None:
                     end = k + max((len(p) - 1 for p in out.values()), default=0)
