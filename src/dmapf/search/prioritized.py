@@ -413,7 +413,7 @@ def _one_pass(
             path, n = _astar(w, res, k, limit, budget - used, deadline)
             used += n
             if path is None and repair:
-                path, n = _repair(w, done, out, k, limit, budget - used, deadline, res)
+                path, n = _repair(w, done, out, k, limit, budget - used, deadline, stay, following)
                 used += n
                 if path is not None:
                     res = _booked(done, out, k, stay, following)
@@ -449,7 +449,8 @@ def _repair(
     limit: int,
     budget: int,
     deadline: float | None,
-    res: _Reservations,
+    stay: bool,
+    following: bool,
 ) -> tuple[list[Node] | None, int]:
     """A path for ``w``, which found none around the walkers ``done`` before it, after one of them
     steps back: planned without it, ``w`` finds a path, and then it finds one around all (it
@@ -470,7 +471,7 @@ def _repair(
     for _, _, b in near[:REPAIR_TRIES]:
         if used >= budget or expired(deadline):
             break
-        without = _booked(done, paths, k, res.stay, res.following, skip=b.id)
+        without = _booked(done, paths, k, stay, following, skip=b.id)
         mine, n = _astar(w, without, k, limit, min(REPAIR_EXPANSIONS, budget - used), deadline)
         used += n
         if mine is None:
