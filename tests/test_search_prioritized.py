@@ -1,6 +1,7 @@
 """Cooperative A* (dmapf.search.prioritized) in stay mode: the goal's last visitor bounds the
 arrival, a goal in a pocket closed by other goals is not searched for past the closing, agents
-that must pass another's goal go before it, and a stage whose quick plans find nothing within
+that must pass another's goal go before it, an agent boxed in by one planned before it is
+repaired where promotion gets no further, and a stage whose quick plans find nothing within
 their reach looks for one up to the horizon cap. Every plan is validated.
 """
 
