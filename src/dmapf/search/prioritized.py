@@ -159,6 +159,10 @@ class _Reservations:
         if self.stay and verts and verts[-1] is not None:
             self.hold[verts[-1]] = k + len(verts) - 1
 
+    def take(self, w: Walker, path: Sequence[Node], k: int) -> None:
+        """Book ``w``'s nodes from time ``k`` on (their vertices; outside the grid, none)."""
+        self.book([w.vertex.get(n) for n in path], k, w.id)
+
 
 def plan(
     walkers: Sequence[Walker],
@@ -348,7 +352,7 @@ def extend(
         path = _follow(w, res, k)
         if path is None:
             return None, [w.id]
-        res.book([w.vertex.get(n) for n in path], k, w.id)
+        res.take(w, path, k)
         out[w.id] = path
     order = sorted(others, key=lambda w: (-w.dgoal.get(w.begin, 0), w.id))
     stuck: list[Walker] = []
@@ -362,7 +366,7 @@ def extend(
             if path is None:
                 stuck.append(w)
                 continue
-            ours.book([w.vertex.get(n) for n in path], k, w.id)
+            ours.take(w, path, k)
             mine[w.id] = path
         if not stuck:
             return mine, []
@@ -413,13 +417,15 @@ def _one_pass(
             path, n = _astar(w, res, k, limit, budget - used, deadline)
             used += n
             if path is None and repair:
-                path, n = _repair(w, done, out, k, limit, budget - used, deadline, stay, following)
+                fixed, n = _repair(w, done, out, k, limit, budget - used, deadline, stay, following)
                 used += n
-                if path is not None:
-                    res = _booked(done, out, k, stay, following)
+                if fixed is not None:  # the reservations of all, w's path among them
+                    res, out[w.id] = fixed
+                    done.append(w)
+                    continue
             if path is None:
                 return None, w, used
-        res.book([w.vertex.get(n) for n in path], k, w.id)
+        res.take(w, path, k)
         out[w.id] = path
         done.append(w)
     return out, None, used
@@ -437,7 +443,7 @@ def _booked(
     res = _Reservations(stay, following)
     for w in walkers:
         if w.id != skip:
-            res.book([w.vertex.get(n) for n in paths[w.id]], k, w.id)
+            res.take(w, paths[w.id], k)
     return res
 
 
@@ -451,12 +457,13 @@ def _repair(
     deadline: float | None,
     stay: bool,
     following: bool,
-) -> tuple[list[Node] | None, int]:
+) -> tuple[tuple[_Reservations, list[Node]] | None, int]:
     """A path for ``w``, which found none around the walkers ``done`` before it, after one of them
     steps back: planned without it, ``w`` finds a path, and then it finds one around all (it
     waits for ``w`` to pass, say, instead of closing ``w``'s goal off). The first that does is
-    replanned in ``paths``. Tried: the walkers nearest ``w``'s goal (see REPAIR_TRIES); None
-    and the A* expansions when none does."""
+    replanned in ``paths``. Tried: the walkers nearest ``w``'s goal (see REPAIR_TRIES). The
+    reservations of all, ``w``'s path among them, and that path, or None when none does; and
+    the A* expansions."""
     goal = w.vertex.get(w.goal)
     near: list[tuple[int, int, Walker]] = []
     for b in done:
@@ -476,12 +483,13 @@ def _repair(
         used += n
         if mine is None:
             continue
-        without.book([w.vertex.get(x) for x in mine], k, w.id)
+        without.take(w, mine, k)
         theirs, n = _astar(b, without, k, limit, min(REPAIR_EXPANSIONS, budget - used), deadline)
         used += n
         if theirs is not None:
+            without.take(b, theirs, k)
             paths[b.id] = theirs
-            return mine, used
+            return (without, mine), used
     return None, used
 
 
