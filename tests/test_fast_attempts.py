@@ -16,6 +16,7 @@ import pytest
 from dmapf.asp.fast import attempts as policy
 from dmapf.asp.fast.attempts import Attempt, QuickLimits
 from dmapf.asp.fast.graphs import Graphs
+from dmapf.asp.fast.session import FastSession
 from dmapf.methods.spec import MethodName, MethodSpec, TunnelImpl
 from dmapf.methods.tunnels import tunnel_vertices
 from dmapf.model import Agent, Event, Grid, Instance, check_instance
@@ -123,15 +124,17 @@ def test_a_stage_decides_the_same_horizon_without_the_skipped_windows(
 ) -> None:
     """The same run with every window tried (WORTH_SHARE 1) and with all but the full one and
     the hint's skipped (0): the same makespans, proven, and plans the validator accepts; fewer
-    groundings with the skips. No quick plan, so that every horizon climbs the whole ladder: two
-    agents cross a one-cell bottleneck (lower bound 4, makespan 5), a third has one step to go
-    in a corridor of its own (so that the full window at 4 is wider than the first one's)."""
+    groundings with the skips. No quick plan and no subsets, so that every horizon climbs the
+    whole ladder: two agents cross a one-cell bottleneck (lower bound 4, makespan 5), a third has
+    one step to go in a corridor of its own (so that the full window at 4 is wider than the first
+    one's)."""
     rows = ["...@.", "@.@@.", "...@."]
     blocked = frozenset((x, y) for y, row in enumerate(rows) for x, c in enumerate(row) if c == "@")
     agents = (Agent(1, (0, 0), (2, 2)), Agent(2, (2, 0), (0, 2)), Agent(3, (4, 0), (4, 1)))
     inst = Instance(Grid(5, 3, blocked), agents)
     check_instance(inst)
     monkeypatch.setattr(policy, "prioritized_hint", lambda *args: None)
+    monkeypatch.setattr(FastSession, "_on_subsets", lambda *_: (None, None))  # they would decide
     counts, makespans = [], []
     for share in (1.0, 0.0):
         monkeypatch.setattr(policy, "WORTH_SHARE", share)

@@ -135,11 +135,15 @@ def test_runs_on_the_ladder_keep_their_makespans(inst: Instance) -> None:
             assert b.plan is not None and validate(inst, b.plan).ok
 
 
+def _undecided(*_: Any) -> tuple[None, None]:
+    return None, None
+
+
 def test_the_search_decides_horizons_on_the_ladder() -> None:
     """Two agents swap ends through a corridor with a one-cell pocket (tests/test_subset_proofs.py):
-    without the prioritized plan, the search gallops past the horizons without a plan to one with
-    a plan, then decides the horizons between on that horizon's window (every window worth it
-    here); the makespan is the one found without the ladder, and the plan is valid."""
+    without the prioritized plan and the subsets, the search gallops past the horizons without a
+    plan to one with a plan, then decides the horizons between on that horizon's window (every
+    window worth it here); the makespan is the one found without the ladder, and the plan is valid."""
     inst = Instance(grid_from_rows(ROWS, 5, lambda y, m: BadInput(m)), AGENTS)
     method = MethodSpec(MethodName.REPLAN)
     used: list[tuple[int, int]] = []
@@ -151,10 +155,12 @@ def test_the_search_decides_horizons_on_the_ladder() -> None:
 
     with pytest.MonkeyPatch.context() as mp:
         mp.setattr(policy, "prioritized_hint", lambda *_, **__: None)
+        mp.setattr(FastSession, "_on_subsets", _undecided)  # they would decide every horizon here
         mp.setattr(FastSession, "_ladder_top", _no_ladder)
         without = _run(inst, method)
         mp.undo()
         mp.setattr(policy, "prioritized_hint", lambda *_, **__: None)
+        mp.setattr(FastSession, "_on_subsets", _undecided)
         mp.setattr(fast_session, "enough_undecided", lambda *_: True)
         mp.setattr(fast_session, "worth_a_window", lambda *_: True)
         mp.setattr(FastSession, "_on_ladder", counted)

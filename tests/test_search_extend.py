@@ -52,3 +52,21 @@ def test_a_fixed_agent_whose_nodes_are_taken_is_named() -> None:
     b = _nodes(two, [(4, 0), (3, 0), (2, 0)])
     paths, stuck = prioritized.extend([walker(one, a), walker(two, b)], [], 0, 10, stay=True, following=False)
     assert paths is None and stuck == [2]
+
+
+def test_the_paths_found_beside_the_stuck_ones_are_handed_back() -> None:
+    """Agent 2 cannot let agent 1 pass in a bare corridor; agent 3, on a row of its own, can go:
+    with ``partial`` the paths of the last pass come back, agent 3's among them, agent 2's not."""
+    inst = Instance(
+        grid_of([".....", "@@@@@", "....."]),
+        (Agent(1, (0, 0), (4, 0)), Agent(2, (4, 0), (0, 0)), Agent(3, (0, 2), (4, 2))),
+    )
+    one, two, three = stage_agents(inst)
+    fixed = _nodes(one, [(0, 0), (1, 0), (2, 0), (3, 0), (4, 0)])
+    partial: dict[int, list[Node]] = {}
+    paths, stuck = prioritized.extend(
+        [walker(one, fixed)], [walker(two), walker(three)], 0, 10, stay=True, following=False, partial=partial
+    )
+    assert paths is None and stuck == [2]
+    assert set(partial) == {1, 3} and partial[1] == fixed
+    assert validate(Instance(inst.grid, (inst.agents[0], inst.agents[2])), plan_of([one, three], partial)).ok

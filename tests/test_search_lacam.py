@@ -159,8 +159,8 @@ def _run(inst: Instance, method: MethodSpec) -> tuple[OnlineRun, Status]:
 )
 @given(instances())
 def test_every_stage_can_start_from_its_plan(inst: Instance) -> None:
-    """With cooperative A* switched off, every stage's first window is this planner's plan (at
-    its horizon): it always holds a plan, and every run ends with a valid plan."""
+    """With cooperative A* and the subsets switched off, every stage's first window is this
+    planner's plan (at its horizon): it always holds a plan, and every run ends with a valid plan."""
     used = 0
     plan_of = lacam.plan
 
@@ -172,6 +172,7 @@ def test_every_stage_can_start_from_its_plan(inst: Instance) -> None:
 
     with pytest.MonkeyPatch.context() as mp:
         mp.setattr(prioritized, "plan", lambda *args, **kwargs: None)
+        mp.setattr(FastSession, "_on_subsets", lambda *_: (None, None))  # no plan from subsets either
         mp.setattr(lacam, "plan", counted)
         for method in METHODS:
             online, status = _run(inst, method)

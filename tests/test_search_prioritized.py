@@ -18,6 +18,7 @@ from hypothesis import strategies as st
 from dmapf.asp.fast import attempts as policy
 from dmapf.asp.fast.attempts import walker
 from dmapf.asp.fast.graphs import Graphs, StageAgent
+from dmapf.asp.fast.session import FastSession
 from dmapf.methods.spec import MethodSpec
 from dmapf.model import Agent, AtGoal, Grid, Instance, Plan, Traversal, Vertex, check_instance
 from dmapf.online import run
@@ -134,7 +135,8 @@ def test_an_agent_that_must_pass_a_goal_goes_before_its_owner() -> None:
 def test_a_stage_with_no_quick_plan_in_reach_looks_up_to_the_cap(monkeypatch: pytest.MonkeyPatch) -> None:
     """With the quick plan's reach cut to the lower bound, two agents crossing a bottleneck
     (lower bound 4, makespan 5) have no quick plan within it; the stage asks again up to the
-    horizon cap, gets one, and the search still proves the makespan."""
+    horizon cap, gets one, and the search still proves the makespan (the subsets left out: they
+    would find the plan at 5 at once)."""
     rows = ["...@.", "@.@@.", "...@."]
     agents = (Agent(1, (0, 0), (2, 2)), Agent(2, (2, 0), (0, 2)), Agent(3, (4, 0), (4, 1)))
     inst = Instance(grid_of(rows), agents)
@@ -151,6 +153,7 @@ def test_a_stage_with_no_quick_plan_in_reach_looks_up_to_the_cap(monkeypatch: py
 
     monkeypatch.setattr(policy, "hint_limit", lambda k, lb, cap: lb)
     monkeypatch.setattr(policy, "prioritized_hint", spy)
+    monkeypatch.setattr(FastSession, "_on_subsets", lambda *_: (None, None))  # they would find 5
     result = run(inst, max_horizon=30)
     assert limits == [4, 30] and found[0] is None and found[1] is not None and found[1] >= 5
     assert result.status is Status.OK and result.plan is not None, result.message
@@ -164,7 +167,6 @@ def test_when_the_bounds_full_window_is_out_of_reach_the_quick_plan_may_end_anyw
     """A stage whose full window at the lower bound could not be grounded in time answers with
     its quick plan, so the planners aim at any horizon up to the cap from the start; the answer
     is still decided and valid (the window of the quick plan, then the search)."""
-    from dmapf.asp.fast.session import FastSession
 
     rows = ["...@.", "@.@@.", "...@."]
     agents = (Agent(1, (0, 0), (2, 2)), Agent(2, (2, 0), (0, 2)), Agent(3, (4, 0), (4, 1)))
@@ -309,3 +311,39 @@ def test_a_repaired_pass_is_a_plan(inst: Instance, data: st.DataObject) -> None:
     if repaired is not None:
         report = validate(inst, plan_of(agents, repaired))
         assert report.ok, report.violations
+
+
+def test_a_paused_search_asks_once_and_stops_or_goes_on_as_told() -> None:
+    """Two agents cross a 3x3 grid: no plan reaches the target 0, so the search goes on pass after
+    pass. Paused after its first pass (0 expansions), it asks once: told to stop, it returns what
+    that pass found (as a search of one pass does); told a target every plan meets, it returns
+    its first plan (as a search with that target does)."""
+    inst = Instance(grid_of(["...", "...", "..."]), (Agent(1, (0, 0), (2, 2)), Agent(2, (2, 0), (0, 2))))
+    agents = stage_agents(inst)
+    ws = [walker(sa) for sa in agents]
+    asked: list[str] = []
+
+    def told(answer: int | None) -> Any:
+        def ask() -> int | None:
+            asked.append(str(answer))
+            return answer
+
+        return ask
+
+    common: dict[str, Any] = {"stay": True, "following": False}
+    passes: list[int] = []
+    one_pass = prioritized._one_pass
+
+    def counted(*args: Any) -> Any:
+        passes.append(1)
+        return one_pass(*args)
+
+    with patch.object(prioritized, "_one_pass", counted):
+        stopped = prioritized.plan(ws, 0, 20, target=0, pause=(0, told(None)), **common)
+    assert len(passes) == 1  # stopped when told to
+    assert stopped == prioritized.plan(ws, 0, 20, target=0, passes=1, **common)
+    raised = prioritized.plan(ws, 0, 20, target=0, pause=(0, told(100)), **common)
+    assert raised is not None and raised == prioritized.plan(ws, 0, 20, target=100, **common)
+    assert asked == ["None", "100"]
+    assert stopped is not None and validate(inst, plan_of(agents, stopped)).ok
+    assert validate(inst, plan_of(agents, raised)).ok

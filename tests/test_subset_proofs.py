@@ -1,10 +1,13 @@
-"""Horizons proven impossible on a subset of the agents (asp/fast/attempts.subsets).
+"""Horizons decided on a subset of the agents (asp/fast/subsets.py).
 
 Leaving agents out of an attempt is a relaxation: if the agents kept have no plan at a horizon,
-the team has none. So a subset's unsat proves the horizon impossible, a subset's plan proves
-nothing. The checks: a swap in a corridor with a one-cell pocket, where the two agents that
-must swap are the bottleneck and a third agent elsewhere has time to spare; the makespan is the
-paper encoding's, proven, and the subsets decided the horizons below it. (On seeded random
+the team has none. So a subset's unsat proves the horizon impossible; a subset's plan is a plan
+of the stage when the others can be planned around it. The checks: a swap in a corridor with a
+one-cell pocket, where the two agents that must swap are the bottleneck and a third agent
+elsewhere has time to spare; the makespan is the paper encoding's, proven, and the subsets
+decided the horizons below it and found the plan at it. On small random instances with
+cooperative A* paused after its first pass (so that the subsets decide where it misses the
+bound), the makespan is the least one of an exhaustive search, proven. (On seeded random
 instances, tests/test_fast_encoding.py compares the fast encoding's makespans with the paper's.)
 """
 
@@ -13,8 +16,10 @@ from __future__ import annotations
 import logging
 
 import pytest
+from hypothesis import HealthCheck, given, settings
 
 from dmapf.asp.fast import attempts as policy
+from dmapf.asp.fast import subsets
 from dmapf.asp.fast.graphs import Graphs, Stage
 from dmapf.errors import BadInput
 from dmapf.io.movingai import grid_from_rows
@@ -23,6 +28,7 @@ from dmapf.model import Agent, Instance
 from dmapf.online import OnlineRun
 from dmapf.status import Status
 from dmapf.validate import validate
+from test_limits import least_makespan, small_instances
 
 REPLAN = MethodSpec(MethodName.REPLAN)
 ROWS = [".....", "@@.@@", "@@@@@", "....."]
@@ -33,14 +39,32 @@ def _instance() -> Instance:
     return Instance(grid_from_rows(ROWS, 5, lambda y, m: BadInput(m)), AGENTS)
 
 
-def test_the_subsets_keep_the_agents_with_little_time_to_spare() -> None:
-    inst = _instance()
+def _stage(inst: Instance) -> Stage:
     graphs = Graphs(inst.grid, REPLAN)
-    stage = Stage(
-        0, 0, {a.id: graphs.stage_agent(a, a.start, inst.grid.obstacles, None, None) for a in AGENTS}
+    return Stage(
+        0, 0, {a.id: graphs.stage_agent(a, a.start, inst.grid.obstacles, None, None) for a in inst.agents}
     )
-    [subset] = policy.subsets(4, 4 - 2, stage)  # slack 1 and 3 keep the same two agents: one subset
-    assert subset.subset and set(subset.delays) == {1, 2}
+
+
+def test_the_subsets_keep_the_agents_with_little_time_to_spare() -> None:
+    stage = _stage(_instance())  # distances 4, 4 and 2
+    assert subsets.first_members(stage, 4) == {1, 2}  # no step to spare at 4; agent 3 has 2
+    attempt = subsets.window(stage, 4, frozenset({1, 2}), 3)
+    assert attempt.subset and attempt.delays == {1: 3, 2: 3}
+    assert subsets.first_members(stage, 12) is None  # all within 10 steps to spare: no subset but all
+    # the ones stuck join, with the next slack class above the tightest agent left out
+    assert subsets.grown(stage, 4, frozenset({1}), {2}) == {1, 2, 3}
+    assert subsets.grown(stage, 9, frozenset({1, 2}), set()) == {1, 2, 3}
+
+
+def test_the_others_keep_to_their_paths_around_the_subset() -> None:
+    stage = _stage(_instance())
+    graph = stage.agents[3].graph
+    where = {v: n for n, v in graph.vertex.items()}
+    path = [where[c] for c in [(0, 3), (1, 3), (1, 3), (2, 3)]]
+    attempt = subsets.around(stage, {1, 2}, {3: path}, 5)
+    assert attempt.delays == {1: 5, 2: 5, 3: 5} and set(attempt.spans) == {3}
+    assert attempt.spans[3] == [(path[0], -1, 1), (path[1], 0, 3), (path[3], 2, 4)]
 
 
 def test_a_swap_in_a_corridor_is_decided_on_the_two_agents_that_swap(
@@ -60,3 +84,37 @@ def test_a_swap_in_a_corridor_is_decided_on_the_two_agents_that_swap(
             assert "(2 of 3 agents)" in caplog.text  # the horizons below were decided on the subset
     fast = makespans["fast"]
     assert fast is not None and fast == makespans["paper"] and fast > 4  # above the distance bound, 4
+
+
+def test_the_subsets_find_the_plan_when_the_quick_planner_does_not(
+    caplog: pytest.LogCaptureFixture, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """With cooperative A* paused after its first pass, the horizons below the swap's makespan are ruled
+    out on the two agents that swap, and at the makespan the third is planned around their plan:
+    the stage's plan, proven optimal, without a window of all three."""
+    monkeypatch.setattr(policy, "FIRST_EXPANSIONS", 0)
+    inst = _instance()
+    with caplog.at_level(logging.DEBUG, logger="dmapf.asp.fast.session"):
+        session = OnlineRun(inst, method=REPLAN)
+        record = session.start()
+    assert record.status is Status.OK and session.plan is not None
+    assert validate(inst, session.plan).ok
+    assert record.optimal and record.makespan == least_makespan(inst)
+    assert "on 2 of 3 agents: the others planned around their plan" in caplog.text
+
+
+@settings(max_examples=40, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(small_instances())
+def test_what_the_subsets_decide_is_the_least_makespan(inst: Instance) -> None:
+    """Small instances, cooperative A* paused after its first pass so that the subsets decide
+    where it misses the bound: the plan is valid, and its makespan the least one of the
+    exhaustive search, proven."""
+    with pytest.MonkeyPatch.context() as patch:
+        patch.setattr(policy, "FIRST_EXPANSIONS", 0)
+        session = OnlineRun(inst, method=REPLAN, max_horizon=30)
+        record = session.start()
+    best = least_makespan(inst)
+    assert (record.status is Status.OK) == (best is not None)
+    if best is not None:
+        assert session.plan is not None and validate(inst, session.plan).ok
+        assert record.optimal and record.makespan == best

@@ -30,8 +30,9 @@ from dmapf.asp.session import SolveStats
 from dmapf.errors import BadInput
 from dmapf.io import load_instance
 from dmapf.methods.spec import MethodName, MethodSpec, TunnelImpl
-from dmapf.model import Grid, Plan, Settings
+from dmapf.model import AgentId, Grid, Plan, Settings
 from dmapf.online import OnlineRun, StageRecord
+from dmapf.search.prioritized import Node
 from dmapf.status import Status
 
 _attempt_at, _on_ladder = FastSession._attempt_at, FastSession._on_ladder
@@ -84,7 +85,7 @@ def prioritized_hint(
     first: int,
     last_plan: Plan | None,
     limits: policy.QuickLimits,
-    raise_bound: Callable[[int], int] | None = None,
+    raise_bound: Callable[[int], tuple[int, dict[AgentId, list[Node]] | None]] | None = None,
 ) -> policy.Hint | None:
     started = time.perf_counter()
     out = _prioritized_hint(grid, settings, k, agents, lb, limit, first, last_plan, limits, raise_bound)

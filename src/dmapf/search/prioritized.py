@@ -26,7 +26,7 @@ import copy
 import heapq
 import random
 import time
-from collections.abc import Container, Iterator, Sequence
+from collections.abc import Callable, Container, Iterator, Sequence
 from dataclasses import dataclass, field
 
 from dmapf.model import Vertex
@@ -175,6 +175,7 @@ def plan(
     budget: int = EXPANSION_BUDGET,
     passes: int = MAX_PASSES,
     deadline: float | None = None,
+    pause: tuple[int, Callable[[], int | None]] | None = None,
 ) -> dict[int, list[Node]] | None:
     """Each walker's nodes from time ``k`` until it finally reaches its goal, or None on failure.
 
@@ -189,7 +190,9 @@ def plan(
     more with repairs (:func:`_repair`). ``limit`` is the latest time any agent may arrive;
     ``budget`` caps the A* expansions of the whole call, so a hard instance costs little before
     the driver falls back to plain attempts; at ``deadline`` (a ``time.monotonic()`` value) the
-    best plan so far is returned.
+    best plan so far is returned. ``pause`` = (expansions, ask): once that many expansions are
+    spent without reaching ``target``, ``ask()`` gives the target to go on with (a bound raised
+    meanwhile), or None to stop with the best plan so far.
     """
     first = _precedence(walkers, stay)
     rounds = _orders(walkers, random.Random(k * SEED_PRIME + len(walkers)))
@@ -225,6 +228,14 @@ def plan(
                     stuck = max(order, key=lambda w: len(out[w.id]))
                 assert stuck is not None
                 stuck_on[key] = stuck
+            if pause is not None and budget - left >= pause[0]:
+                raised = pause[1]()
+                pause = None
+                if raised is None:
+                    return best
+                target = raised
+                if best is not None and best_end <= target:
+                    return best
             if left <= 0 or passes <= 0 or expired(deadline):
                 return best
             if order[0] is stuck:
@@ -339,13 +350,15 @@ def extend(
     budget: int = EXPANSION_BUDGET,
     deadline: float | None = None,
     tries: int = 3,
+    partial: dict[int, list[Node]] | None = None,
 ) -> tuple[dict[int, list[Node]] | None, list[int]]:
     """A plan that keeps the ``fixed`` walkers on their preferred nodes exactly, the ``others``
     planned around them by space-time A* (longest first): every walker's nodes and no one stuck;
     or None and the walkers that found no way: a fixed one whose nodes are not free, or the
     others that found no path around those before them (a pass goes on without them, so that
     all of them are known). Those stuck go first among the others in the next pass, at most
-    ``tries`` passes; when they were first already, they are stuck for the fixed walkers' sake."""
+    ``tries`` passes; when they were first already, they are stuck for the fixed walkers' sake.
+    ``partial``, if given, receives the last pass's paths (all but the stuck walkers')."""
     res = _Reservations(stay, following)
     out: dict[int, list[Node]] = {}
     for w in fixed:
@@ -370,6 +383,9 @@ def extend(
             mine[w.id] = path
         if not stuck:
             return mine, []
+        if partial is not None:
+            partial.clear()
+            partial.update(mine)
         ids = [w.id for w in stuck]
         if [w.id for w in order[: len(stuck)]] == ids or budget <= 0 or expired(deadline):
             break

@@ -39,9 +39,6 @@ NARROW = 2
 # a third of the full one or more, and it usually fails when the narrower ones before it did
 # (g2-instance4's join with TC_W0: 54k and 74k units unsat before the full 88k).
 WORTH_SHARE = 0.5
-# The slacks (steps to spare at the horizon) of the agents that a subset proof keeps: those with
-# little or no time to spare, whose interaction usually decides that a horizon is too short.
-SUBSET_SLACKS = (1, 3)
 # How many horizons above the distance bound the subsets may rule out before the quick planners
 # run (each costs a few tiny groundings; the search's own subset attempts go on past them).
 RAISE_STEPS = 8
@@ -71,6 +68,11 @@ PLANNING_SHARE = 0.8
 # TG_W0); the large MAPF stages it was made for have full windows of millions of units, so it
 # keeps its whole budget there.
 EXPANSIONS_PER_SECOND = 400_000
+# Where subsets may decide the bound (asp/fast/subsets.py), cooperative A* is paused after this
+# many expansions (half a second) while it misses the bound: most stages it reaches the bound on
+# reach it within them, and the subsets, when it does not, often find the plan at the bound
+# they raise
+FIRST_EXPANSIONS = 200_000
 MOVES_PER_SECOND = 200_000
 ASTAR_SHARE, ASTAR_FLOOR_SECONDS = 1.0, 0.5
 LACAM_SHARE, LACAM_FLOOR_SECONDS = 0.25, 0.05
@@ -199,23 +201,6 @@ def full_window(stage: Stage, h: int) -> Attempt:
     return Attempt(dict.fromkeys(stage.agents, full_delay(stage, h)))
 
 
-def subsets(h: int, full: int, stage: Stage) -> list[Attempt]:
-    """Attempts that may prove horizon ``h`` impossible on a subset of the agents, cheaply: the
-    agents with at most ``m`` steps to spare (m in SUBSET_SLACKS), on their full windows, the
-    others left out. Such agents have few cells each (a cell needs dstart + dgoal <= h - k), so
-    the window is small; and a bottleneck that delays the team shows among them. Only subsets
-    with at least two agents and fewer than all, each larger than the one before."""
-    k = stage.time
-    out: list[Attempt] = []
-    seen = 1
-    for m in SUBSET_SLACKS:
-        members = [i for i, sa in stage.agents.items() if sa.dgoal[sa.graph.begin] >= h - k - m]
-        if seen < len(members) < len(stage.agents):
-            out.append(Attempt({i: full for i in members}, subset=True))
-            seen = len(members)
-    return out
-
-
 def attempts(
     h: int,
     full: int,
@@ -223,7 +208,6 @@ def attempts(
     first: int,
     hint: Hint | None,
     narrow: Callable[[], dict[AgentId, frozenset[Vertex]]],
-    proofs: bool = False,
 ) -> list[Attempt]:
     """The attempts at horizon ``h``, the last cutting nothing (delay bound ``full``).
 
@@ -247,10 +231,7 @@ def attempts(
     if hint is not None:  # the delays the prioritized plan needed at its (later) horizon
         widest = DELAY_STEPS[-1] * first
         tries.append(Attempt({i: min(full, max(widest, d)) for i, d in hint.delays.items()}))
-    # with ``proofs``, first the subsets that may prove h impossible: tiny windows (hundreds of
-    # units where the full one has a hundred thousand), so they cost little when they do not
-    proof = subsets(h, full, stage) if proofs else []
-    return [*proof, *tries, last]
+    return [*tries, last]
 
 
 def worth_grounding(
@@ -283,13 +264,16 @@ def prioritized_hint(
     first: int,
     last_plan: Plan | None,
     limits: QuickLimits,
-    raise_bound: Callable[[int], int] | None = None,
+    raise_bound: Callable[[int], tuple[int, dict[AgentId, list[Node]] | None]] | None = None,
 ) -> Hint | None:
     """A quick plan's horizon (at most ``limit``), per-agent delays and spans, or None (none
     found within ``limits``, see :func:`planning_limits`).
 
-    The prioritized plan (cooperative A*) first; while the best plan misses the lower bound
-    ``lb``, PIBT with LaCAM's search (:mod:`dmapf.search.lacam`) looks for one that ends earlier,
+    The prioritized plan (cooperative A*) first; when it has spent FIRST_EXPANSIONS without
+    reaching the lower bound ``lb`` (or ended without), ``raise_bound`` raises the bound past the
+    horizons that subsets of the agents rule out, and may give the plan at the raised bound
+    (asp/fast/subsets.py), which ends the quick planning. While the best plan misses the bound,
+    PIBT with LaCAM's search (:mod:`dmapf.search.lacam`) looks for one that ends earlier,
     and, if it found one, with its other order of priority too (where the first order found
     nothing in its budget, the second mostly finds nothing in its own either; of the stages
     measured only g2-instance3's join had a plan from it, and grounds its window instead); the plan with the
@@ -301,6 +285,20 @@ def prioritized_hint(
     started = time.perf_counter()
     walkers = [walker(sa, previous_nodes(grid, sa, k, last_plan)) for sa in agents]
     stay, following = settings.at_goal is AtGoal.STAY, settings.following_conflicts
+    # the subsets (asp/fast/subsets.py) are asked once cooperative A* has spent FIRST_EXPANSIONS
+    # without reaching the bound: they raise it past the horizons they rule out, and often find
+    # the plan at the raised bound, which no quick planner can better (then A* stops)
+    decided: list[dict[AgentId, list[Node]] | None] = [None]
+    bound = [lb]
+    asked = [False]
+
+    def ask() -> int | None:
+        assert raise_bound is not None
+        asked[0] = True
+        bound[0], decided[0] = raise_bound(bound[0])
+        return None if decided[0] is not None else bound[0]
+
+    pause = raise_bound is not None and limits.expansions > FIRST_EXPANSIONS
     paths = prioritized.plan(
         walkers,
         k,
@@ -310,11 +308,16 @@ def prioritized_hint(
         target=lb,
         budget=limits.expansions,
         deadline=limits.deadline,
+        pause=(FIRST_EXPANSIONS, ask) if pause else None,
     )
     horizon = None if paths is None else max(k + len(p) - 1 for p in paths.values())
-    if raise_bound is not None and (horizon is None or horizon > lb):
-        lb = raise_bound(lb)  # the horizons that subsets prove impossible: no plan aims below
     found = [horizon]
+    if raise_bound is not None and not asked[0] and (horizon is None or horizon > lb):
+        ask()  # A* ended before its pause: the subsets now
+    lb = bound[0]
+    if decided[0] is not None:
+        paths = decided[0]
+        horizon = max(k + len(p) - 1 for p in paths.values())
     for latest in (False, True):  # PIBT's two orders of priority, as long as the bound is missed
         if horizon is not None and horizon <= lb:
             break

@@ -53,7 +53,7 @@ import clingo
 from clingo import Function, Symbol
 
 from dmapf.asp import control as ctlx
-from dmapf.asp.fast import program
+from dmapf.asp.fast import program, subsets
 from dmapf.asp.fast.attempts import Attempt, full_delay, previous_nodes, walker
 from dmapf.asp.fast.facts import number, window_size
 from dmapf.asp.fast.graphs import Stage, vertex_id, within
@@ -579,15 +579,18 @@ def fewest_changes(
     def extended(subset: Plan, members: set[AgentId]) -> tuple[Positions | None, set[AgentId]]:
         """The agents of ``members`` on their plans in ``subset``, the others planned around them
         (:func:`dmapf.search.prioritized.extend`) as positions; or None and the ones stuck."""
-        k = stage.time
-        fixed = [
-            walker(sa, previous_nodes(grid, sa, k, subset)) for i, sa in stage.agents.items() if i in members
-        ]
-        others = [walker(sa) for i, sa in stage.agents.items() if i not in members]
-        paths, stuck = prioritized.extend(
-            fixed, others, k, h, stay=stay, following=following, budget=KEPT_EXPANSIONS, deadline=limit
+        paths, stuck = subsets.extended(
+            grid,
+            stage,
+            members,
+            subset,
+            h,
+            stay=stay,
+            following=following,
+            budget=KEPT_EXPANSIONS,
+            deadline=limit,
         )
-        return (None, set(stuck)) if paths is None else (node_positions(stage, paths), set())
+        return (None, stuck) if paths is None else (node_positions(stage, paths), set())
 
     if reuse is not None and not late:
         fewest = minimise(None, most)

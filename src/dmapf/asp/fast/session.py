@@ -13,11 +13,11 @@ import dmapf.asp.fast.attempts as policy
 import dmapf.asp.fast.changes as changes
 import dmapf.asp.fast.facts as facts
 import dmapf.asp.fast.program as program
-from dmapf.asp.fast import entries
+from dmapf.asp.fast import entries, subsets
 from dmapf.asp.fast.attempts import Attempt, Hint, HorizonSearch
 from dmapf.asp.fast.graphs import Graphs, Stage, StageAgent, home_since, lower_bound
 from dmapf.asp.fast.ladder import LADDER_SPAN, Ladder, cut, enough_undecided, worth_a_window
-from dmapf.asp.fast.models import decode, hint_positions, merge
+from dmapf.asp.fast.models import decode, hint_positions, merge, node_positions
 from dmapf.asp.limits import Budget
 from dmapf.asp.session import Anytime, Change, SessionArgs, SolveStats, StageOutcome
 from dmapf.errors import SolverError
@@ -25,6 +25,7 @@ from dmapf.limits import MIB, resident_memory
 from dmapf.methods.spec import Changes, MethodName
 from dmapf.model import AgentId, AtGoal, AtStart, Objective, Plan, Vertex
 from dmapf.search import departures
+from dmapf.search.prioritized import Node
 from dmapf.status import Status
 
 log = logging.getLogger(__name__)
@@ -201,9 +202,9 @@ class FastSession:
             limit = cap  # the bound's full window is out of reach: a quick plan at any horizon
         raised = [lb]  # the bound once the subsets have ruled out the horizons they can
 
-        def raise_bound(bound: int) -> int:
-            raised[0] = self._raise_bound(stage, bound, cap, deadline, stats)
-            return raised[0]
+        def raise_bound(bound: int) -> tuple[int, dict[AgentId, list[Node]] | None]:
+            raised[0], paths = self._raise_bound(stage, prefix, bound, cap, deadline, stats)
+            return raised[0], paths
 
         hint = policy.prioritized_hint(
             self.grid, self.settings, k, agents, lb, limit, first, self._last_plan, quick, raise_bound
@@ -321,12 +322,26 @@ class FastSession:
             full = policy.full_delay(stage, h)  # a delay bound this large cuts nothing
             status = Status.UNSAT
             refusal = ""
-            proofs = self.settings.objective is Objective.MAKESPAN and h not in stage.undecided
-            tries = policy.attempts(h, full, stage, first, hint, self._corridors, proofs)
+            if h not in plans:  # first on subsets of the agents: a proof or a plan, on tiny windows
+                decided, paths = self._on_subsets(stage, prefix, h, deadline, stats)
+                if decided is Status.TIMEOUT:
+                    return proven, f"stopped at horizon {h}: the deadline passed"
+                if decided is not None:
+                    if paths is not None:
+                        plans[h] = merge(prefix, node_positions(stage, paths), k)
+                        if self.anytime is not None:
+                            self.anytime.offer(plans[h], h)
+                    else:
+                        proven = max(proven, h)
+                        if self.anytime is not None:
+                            self.anytime.bound(proven + 1)
+                    search.record(h, decided is Status.OK)
+                    continue
+            tries = policy.attempts(h, full, stage, first, hint, self._corridors)
             top = self._ladder_top(stage, h, search.lo, plans, deadline)
             grounded = top is not None and self._ladder is not None and self._ladder.horizon == top
             if grounded:  # the ladder decides h for a solve: no narrower window is worth more
-                tries = [a for a in tries if a.subset] + tries[-1:]
+                tries = tries[-1:]
             for attempt, units in policy.worth_grounding(
                 tries,
                 lambda attempt: facts.window_size(stage, attempt, h),
@@ -342,12 +357,6 @@ class FastSession:
                     status, symbols = self._on_ladder(h, top, deadline, stats)
                 else:
                     status, symbols = self._attempt_at(h, attempt, units, deadline, stats)
-                if attempt.subset:
-                    if status is Status.OK:  # the subset's plan is no plan: undecided, go on
-                        status = Status.UNSAT
-                        continue
-                    if status is Status.UNSAT:  # no plan for some agents: none for all (proven)
-                        break
                 if status is Status.OK:
                     positions = decode(stage, self.grid.width, symbols)
                     if top is not None and attempt is tries[-1]:  # the ladder's plan goes on to top
@@ -385,30 +394,116 @@ class FastSession:
             return ladder.horizon
         return h
 
-    def _raise_bound(self, stage: Stage, lb: int, cap: int, deadline: float | None, stats: SolveStats) -> int:
+    def _raise_bound(
+        self, stage: Stage, prefix: Plan, lb: int, cap: int, deadline: float | None, stats: SolveStats
+    ) -> tuple[int, dict[AgentId, list[Node]] | None]:
         """The lower bound raised past the horizons that a subset of the agents proves impossible
-        (attempts.subsets: tiny windows), asked for when the prioritized plan misses the bound,
-        before PIBT/LaCAM aim at it: a plan that ends at the raised bound needs no other search.
-        At most RAISE_STEPS horizons."""
+        (:meth:`_on_subsets`), asked for when the prioritized plan misses the bound, before
+        PIBT/LaCAM aim at it; with the plan the subsets found at the raised bound, if they found
+        one (then no other search is needed). At most RAISE_STEPS horizons."""
         for _ in range(policy.RAISE_STEPS):
             if lb >= cap or ctlx.expired(deadline):
                 break
-            impossible = False
-            for attempt in policy.subsets(lb, policy.full_delay(stage, lb), stage):
-                units = facts.window_size(stage, attempt, lb)
-                if self.budget.refusal(units, deadline):
-                    break
-                status, _ = self._attempt_at(lb, attempt, units, deadline, stats)
-                if status is Status.UNSAT:
-                    impossible = True
-                    break
-                if status is not Status.OK:
-                    return lb
-            if not impossible:
-                stage.undecided.add(lb)  # the search need not try these subsets again
+            status, paths = self._on_subsets(stage, prefix, lb, deadline, stats)
+            if status is Status.OK:
+                return lb, paths
+            if status is not Status.UNSAT:
                 break
             lb += 1
-        return lb
+        return lb, None
+
+    def _on_subsets(
+        self, stage: Stage, prefix: Plan, h: int, deadline: float | None, stats: SolveStats
+    ) -> tuple[Status | None, dict[AgentId, list[Node]] | None]:
+        """Horizon ``h`` decided on subsets of the agents (asp/fast/subsets.py): UNSAT when a
+        subset has no plan (proven), OK and every agent's nodes when the others could be planned
+        around a subset's plan, TIMEOUT at the deadline, None when undecided (the subsets grew
+        as far as they may; the search's windows decide). Each horizon is tried once a stage."""
+        if h in stage.undecided or self.settings.objective is not Objective.MAKESPAN:
+            return None, None
+        stage.undecided.add(h)  # the search need not try these subsets again
+        members = subsets.first_members(stage, h)
+        full = policy.full_delay(stage, h)
+        allowed: float | None = None  # the largest subset window, once the full one is sized
+        left = 0.0  # and the units all of them may have together
+        stay = self.settings.at_goal is AtGoal.STAY
+        last: tuple[frozenset[AgentId], set[AgentId], dict[AgentId, list[Node]]] | None = None
+        for _ in range(subsets.GROWTH_ROUNDS):
+            if members is None or len(members) == len(stage.agents) or ctlx.expired(deadline):
+                break
+            attempt = subsets.window(stage, h, members, full)
+            units = facts.window_size(stage, attempt, h)
+            if allowed is None:
+                allowed = subsets.allowed_units(facts.window_size(stage, policy.full_window(stage, h), h))
+                left = subsets.ROUNDS_SHARE * allowed
+            if units > min(allowed, left) or self.budget.refusal(units, deadline):
+                break
+            left -= units
+            status, symbols = self._attempt_at(h, attempt, units, deadline, stats)
+            if status is not Status.OK:
+                return status, None  # no plan for some agents: none for all (or the deadline)
+            mine = merge(prefix, decode(stage, self.grid.width, symbols), stage.time)
+            planning = time.perf_counter()
+            partial: dict[AgentId, list[Node]] = {}
+            paths, stuck = subsets.extended(
+                self.grid,
+                stage,
+                members,
+                mine,
+                h,
+                stay=stay,
+                following=self.settings.following_conflicts,
+                deadline=deadline,
+                partial=partial,
+            )
+            log.debug(
+                "stage %d, horizon %d on %d of %d agents: %s (%.3f s)",
+                stage.index,
+                h,
+                len(members),
+                len(stage.agents),
+                "the others planned around their plan" if paths is not None else f"{len(stuck)} stuck",
+                time.perf_counter() - planning,
+            )
+            if paths is not None:
+                return Status.OK, paths
+            last = (members, stuck, partial)
+            bigger = subsets.grown(stage, h, members, stuck)
+            # the subset's agents first on their plan but movable (promotions), on a budget that
+            # is a share of what the next subset's grounding costs
+            saves = policy.grounding_seconds(
+                facts.window_size(stage, subsets.window(stage, h, bigger, full), h)
+            )
+            paths = subsets.cooperative(
+                self.grid,
+                stage,
+                members,
+                mine,
+                h,
+                stay=stay,
+                following=self.settings.following_conflicts,
+                budget=subsets.cooperative_budget(saves),
+                deadline=deadline,
+            )
+            if paths is not None:
+                return Status.OK, paths
+            members = bigger
+        if last is None or allowed is None or ctlx.expired(deadline):
+            return None, None
+        members, stuck, partial = last
+        # the last subset (and the ones stuck around it) on their full windows, the others on
+        # their paths around its plan: clingo may find them a way through
+        attempt = subsets.around(stage, members | stuck, partial, full)
+        units = facts.window_size(stage, attempt, h)
+        if units > allowed or self.budget.refusal(units, deadline):
+            return None, None
+        status, symbols = self._attempt_at(h, attempt, units, deadline, stats)
+        if status is Status.OK:
+            whole = merge(prefix, decode(stage, self.grid.width, symbols), stage.time)
+            paths = subsets.node_paths(self.grid, stage, whole)
+            if paths is not None:
+                return Status.OK, paths
+        return (Status.TIMEOUT, None) if status is Status.TIMEOUT else (None, None)
 
     def _ladder_top(
         self, stage: Stage, h: int, lo: int, plans: dict[int, Plan], deadline: float | None
