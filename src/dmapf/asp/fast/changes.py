@@ -579,17 +579,8 @@ def fewest_changes(
     def extended(subset: Plan, members: set[AgentId]) -> tuple[Positions | None, set[AgentId]]:
         """The agents of ``members`` on their plans in ``subset``, the others planned around them
         (:func:`dmapf.search.prioritized.extend`) as positions; or None and the ones stuck."""
-        paths, stuck = subsets.extended(
-            grid,
-            stage,
-            members,
-            subset,
-            h,
-            stay=stay,
-            following=following,
-            budget=KEPT_EXPANSIONS,
-            deadline=limit,
-        )
+        ours = subsets.SubsetPlan(grid, stage, members, subset, h, stay, following, limit)
+        paths, stuck = ours.extended(KEPT_EXPANSIONS)
         return (None, stuck) if paths is None else (node_positions(stage, paths), set())
 
     if reuse is not None and not late:

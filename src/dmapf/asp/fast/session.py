@@ -426,7 +426,7 @@ class FastSession:
         full = policy.full_delay(stage, h)
         allowed: float | None = None  # the largest subset window, once the full one is sized
         left = 0.0  # and the units all of them may have together
-        stay = self.settings.at_goal is AtGoal.STAY
+        stay, following = self.settings.at_goal is AtGoal.STAY, self.settings.following_conflicts
         last: tuple[frozenset[AgentId], set[AgentId], dict[AgentId, list[Node]]] | None = None
         for _ in range(subsets.GROWTH_ROUNDS):
             if members is None or len(members) == len(stage.agents) or ctlx.expired(deadline):
@@ -445,17 +445,8 @@ class FastSession:
             mine = merge(prefix, decode(stage, self.grid.width, symbols), stage.time)
             planning = time.perf_counter()
             partial: dict[AgentId, list[Node]] = {}
-            paths, stuck = subsets.extended(
-                self.grid,
-                stage,
-                members,
-                mine,
-                h,
-                stay=stay,
-                following=self.settings.following_conflicts,
-                deadline=deadline,
-                partial=partial,
-            )
+            ours = subsets.SubsetPlan(self.grid, stage, members, mine, h, stay, following, deadline)
+            paths, stuck = ours.extended(partial=partial)
             log.debug(
                 "stage %d, horizon %d on %d of %d agents: %s (%.3f s)",
                 stage.index,
@@ -474,17 +465,7 @@ class FastSession:
             saves = policy.grounding_seconds(
                 facts.window_size(stage, subsets.window(stage, h, bigger, full), h)
             )
-            paths = subsets.cooperative(
-                self.grid,
-                stage,
-                members,
-                mine,
-                h,
-                stay=stay,
-                following=self.settings.following_conflicts,
-                budget=subsets.cooperative_budget(saves),
-                deadline=deadline,
-            )
+            paths = ours.cooperative(subsets.cooperative_budget(saves))
             if paths is not None:
                 return Status.OK, paths
             members = bigger

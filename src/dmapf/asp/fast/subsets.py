@@ -23,6 +23,7 @@ The loop itself lives in the session (``FastSession._on_subsets``), which ground
 from __future__ import annotations
 
 from collections.abc import Collection
+from dataclasses import dataclass
 
 from dmapf.asp.fast.attempts import EXPANSIONS_PER_SECOND, Attempt, previous_nodes, walker
 from dmapf.asp.fast.graphs import Stage
@@ -94,77 +95,68 @@ def window(stage: Stage, h: int, members: frozenset[AgentId], full: int) -> Atte
     return Attempt({i: full for i in stage.agents if i in members}, subset=True)
 
 
-def fixed_and_others(
-    grid: Grid, stage: Stage, members: Collection[AgentId], subset: Plan
-) -> tuple[list[prioritized.Walker], list[prioritized.Walker]]:
-    """The quick planners' walkers: the subset's (``members``) preferring their plans in ``subset``,
-    and the others."""
-    k = stage.time
-    fixed = [
-        walker(sa, previous_nodes(grid, sa, k, subset)) for i, sa in stage.agents.items() if i in members
-    ]
-    others = [walker(sa) for i, sa in stage.agents.items() if i not in members]
-    return fixed, others
+@dataclass(frozen=True)
+class SubsetPlan:
+    """A plan of the agents of ``members`` only (``plan``, from the stage's time on) at horizon
+    ``h``, and the rules the others are planned around it by (``stay``: at-goal stay; following
+    conflicts; a ``time.monotonic()`` deadline)."""
 
+    grid: Grid
+    stage: Stage
+    members: Collection[AgentId]
+    plan: Plan
+    h: int
+    stay: bool
+    following: bool
+    deadline: float | None = None
 
-def extended(
-    grid: Grid,
-    stage: Stage,
-    members: Collection[AgentId],
-    subset: Plan,
-    h: int,
-    *,
-    stay: bool,
-    following: bool,
-    budget: int = EXTEND_EXPANSIONS,
-    deadline: float | None = None,
-    partial: dict[AgentId, list[Node]] | None = None,
-) -> tuple[dict[AgentId, list[Node]] | None, set[AgentId]]:
-    """The agents of ``members`` on their plans in ``subset`` (a plan of theirs from the stage's
-    time on), the others planned around them (:func:`dmapf.search.prioritized.extend`), every
-    arrival by ``h``, within ``budget`` A* expansions: each agent's nodes from the stage's time on;
-    or None and the ones stuck (``partial`` receives the paths of the others). Also the fewest
-    changes' subsets (asp/fast/changes.py) are completed so."""
-    fixed, others = fixed_and_others(grid, stage, members, subset)
-    paths, stuck = prioritized.extend(
-        fixed,
-        others,
-        stage.time,
-        h,
-        stay=stay,
-        following=following,
-        budget=budget,
-        deadline=deadline,
-        partial=partial,
-    )
-    return paths, set(stuck)
+    def walkers(self) -> tuple[list[prioritized.Walker], list[prioritized.Walker]]:
+        """The quick planners' walkers: the members' preferring their plans, and the others'."""
+        k, agents = self.stage.time, self.stage.agents
+        fixed = [
+            walker(sa, previous_nodes(self.grid, sa, k, self.plan))
+            for i, sa in agents.items()
+            if i in self.members
+        ]
+        others = [walker(sa) for i, sa in agents.items() if i not in self.members]
+        return fixed, others
 
+    def extended(
+        self, budget: int = EXTEND_EXPANSIONS, partial: dict[AgentId, list[Node]] | None = None
+    ) -> tuple[dict[AgentId, list[Node]] | None, set[AgentId]]:
+        """The members kept on their plans exactly, the others planned around them
+        (:func:`dmapf.search.prioritized.extend`), every arrival by ``h``, within ``budget`` A*
+        expansions: each agent's nodes from the stage's time on; or None and the ones stuck
+        (``partial`` receives the paths of the others). The fewest changes' subsets
+        (asp/fast/changes.py) are completed so too."""
+        fixed, others = self.walkers()
+        paths, stuck = prioritized.extend(
+            fixed,
+            others,
+            self.stage.time,
+            self.h,
+            stay=self.stay,
+            following=self.following,
+            budget=budget,
+            deadline=self.deadline,
+            partial=partial,
+        )
+        return paths, set(stuck)
 
-def cooperative(
-    grid: Grid,
-    stage: Stage,
-    members: Collection[AgentId],
-    subset: Plan,
-    h: int,
-    *,
-    stay: bool,
-    following: bool,
-    budget: int,
-    deadline: float | None = None,
-) -> dict[AgentId, list[Node]] | None:
-    """Cooperative A* (:func:`dmapf.search.prioritized.plan`) at ``h``, the subset's agents first
-    on their plans in ``subset``: promotions may put the others before them, so that they move."""
-    fixed, others = fixed_and_others(grid, stage, members, subset)
-    return prioritized.plan(
-        [*fixed, *others],
-        stage.time,
-        h,
-        stay=stay,
-        following=following,
-        target=h,
-        budget=budget,
-        deadline=deadline,
-    )
+    def cooperative(self, budget: int) -> dict[AgentId, list[Node]] | None:
+        """Cooperative A* (:func:`dmapf.search.prioritized.plan`) at ``h``, the members first on
+        their plans: promotions may put the others before them, so that they move."""
+        fixed, others = self.walkers()
+        return prioritized.plan(
+            [*fixed, *others],
+            self.stage.time,
+            self.h,
+            stay=self.stay,
+            following=self.following,
+            target=self.h,
+            budget=budget,
+            deadline=self.deadline,
+        )
 
 
 def cooperative_budget(saves: float) -> int:
