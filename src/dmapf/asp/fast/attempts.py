@@ -288,15 +288,15 @@ def prioritized_hint(
     # the subsets (asp/fast/subsets.py) are asked once cooperative A* has spent FIRST_EXPANSIONS
     # without reaching the bound: they raise it past the horizons they rule out, and often find
     # the plan at the raised bound, which no quick planner can better (then A* stops)
-    decided: list[dict[AgentId, list[Node]] | None] = [None]
-    bound = [lb]
-    asked = [False]
+    decided: dict[AgentId, list[Node]] | None = None
+    asked = False
 
     def ask() -> int | None:
+        nonlocal lb, decided, asked
         assert raise_bound is not None
-        asked[0] = True
-        bound[0], decided[0] = raise_bound(bound[0])
-        return None if decided[0] is not None else bound[0]
+        asked = True
+        lb, decided = raise_bound(lb)
+        return None if decided is not None else lb
 
     pause = raise_bound is not None and limits.expansions > FIRST_EXPANSIONS
     paths = prioritized.plan(
@@ -312,11 +312,10 @@ def prioritized_hint(
     )
     horizon = None if paths is None else max(k + len(p) - 1 for p in paths.values())
     found = [horizon]
-    if raise_bound is not None and not asked[0] and (horizon is None or horizon > lb):
+    if raise_bound is not None and not asked and (horizon is None or horizon > lb):
         ask()  # A* ended before its pause: the subsets now
-    lb = bound[0]
-    if decided[0] is not None:
-        paths = decided[0]
+    if decided is not None:
+        paths = decided
         horizon = max(k + len(p) - 1 for p in paths.values())
     for latest in (False, True):  # PIBT's two orders of priority, as long as the bound is missed
         if horizon is not None and horizon <= lb:
@@ -358,16 +357,18 @@ def prioritized_hint(
     for sa, w in zip(agents, walkers, strict=True):
         path = paths[w.id]
         delays[w.id] = max(first, len(path) - 1 - sa.dgoal[sa.graph.begin])
-        slack = 0 if path == w.preferred else HINT_SLACK
-        visits: dict[Node, list[int]] = {}
-        for t, n in enumerate(path, start=k):
-            seen = visits.get(n)
-            if seen is None:
-                visits[n] = [t, t]
-            else:
-                seen[1] = t
-        spans[w.id] = [(n, t0 - slack, t1 + slack) for n, (t0, t1) in visits.items()]
+        spans[w.id] = spans_of(path, k, 0 if path == w.preferred else HINT_SLACK)
     return Hint(horizon, delays, spans, paths)
+
+
+def spans_of(path: list[Node], k: int, slack: int) -> list[tuple[Node, int, int]]:
+    """A path's nodes from time ``k`` on, each with the times from its first visit to its last,
+    widened by ``slack`` steps on either side: (node, first time, last time)."""
+    visits: dict[Node, list[int]] = {}
+    for t, n in enumerate(path, start=k):
+        seen = visits.setdefault(n, [t, t])
+        seen[1] = t
+    return [(n, t0 - slack, t1 + slack) for n, (t0, t1) in visits.items()]
 
 
 def walker(sa: StageAgent, preferred: list[Node] | None = None) -> prioritized.Walker:

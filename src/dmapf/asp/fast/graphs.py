@@ -87,7 +87,7 @@ class Stage:
     agents: dict[AgentId, StageAgent] = field(default_factory=dict)
     dd_sent: dict[AgentId, set[Node]] = field(default_factory=dict)  # nodes whose dd facts were added
     corridors: dict[AgentId, frozenset[Vertex]] | None = None  # see attempts.corridors, once per stage
-    undecided: set[int] = field(default_factory=set)  # horizons whose subsets all had plans
+    subsets_tried: set[int] = field(default_factory=set)  # horizons tried on subsets (asp/fast/subsets.py)
     full_units: dict[int, int] = field(default_factory=dict)  # facts.window_size of full windows
 
 

@@ -419,20 +419,22 @@ class FastSession:
         subset has no plan (proven), OK and every agent's nodes when the others could be planned
         around a subset's plan, TIMEOUT at the deadline, None when undecided (the subsets grew
         as far as they may; the search's windows decide). Each horizon is tried once a stage."""
-        if h in stage.undecided or self.settings.objective is not Objective.MAKESPAN:
+        if h in stage.subsets_tried or self.settings.objective is not Objective.MAKESPAN:
             return None, None
-        stage.undecided.add(h)  # the search need not try these subsets again
+        stage.subsets_tried.add(h)  # the search need not try them again
         members = subsets.first_members(stage, h)
         full = policy.full_delay(stage, h)
         allowed: float | None = None  # the largest subset window, once the full one is sized
         left = 0.0  # and the units all of them may have together
         stay, following = self.settings.at_goal is AtGoal.STAY, self.settings.following_conflicts
         last: tuple[frozenset[AgentId], set[AgentId], dict[AgentId, list[Node]]] | None = None
+        units: int | None = None  # the size of the subset's window, when sized already
         for _ in range(subsets.GROWTH_ROUNDS):
             if members is None or len(members) == len(stage.agents) or ctlx.expired(deadline):
                 break
             attempt = subsets.window(stage, h, members, full)
-            units = facts.window_size(stage, attempt, h)
+            if units is None:
+                units = facts.window_size(stage, attempt, h)
             if allowed is None:
                 allowed = subsets.allowed_units(facts.window_size(stage, policy.full_window(stage, h), h))
                 left = subsets.ROUNDS_SHARE * allowed
@@ -459,16 +461,13 @@ class FastSession:
             if paths is not None:
                 return Status.OK, paths
             last = (members, stuck, partial)
-            bigger = subsets.grown(stage, h, members, stuck)
+            members = subsets.grown(stage, h, members, stuck)
+            units = facts.window_size(stage, subsets.window(stage, h, members, full), h)
             # the subset's agents first on their plan but movable (promotions), on a budget that
             # is a share of what the next subset's grounding costs
-            saves = policy.grounding_seconds(
-                facts.window_size(stage, subsets.window(stage, h, bigger, full), h)
-            )
-            paths = ours.cooperative(subsets.cooperative_budget(saves))
+            paths = ours.cooperative(subsets.cooperative_budget(policy.grounding_seconds(units)))
             if paths is not None:
                 return Status.OK, paths
-            members = bigger
         if last is None or allowed is None or ctlx.expired(deadline):
             return None, None
         members, stuck, partial = last

@@ -25,7 +25,7 @@ from __future__ import annotations
 from collections.abc import Collection
 from dataclasses import dataclass
 
-from dmapf.asp.fast.attempts import EXPANSIONS_PER_SECOND, Attempt, previous_nodes, walker
+from dmapf.asp.fast.attempts import EXPANSIONS_PER_SECOND, Attempt, previous_nodes, spans_of, walker
 from dmapf.asp.fast.graphs import Stage
 from dmapf.model import AgentId, Grid, Plan
 from dmapf.search import prioritized
@@ -160,7 +160,8 @@ class SubsetPlan:
 
 
 def cooperative_budget(saves: float) -> int:
-    """The A* expansions of :func:`cooperative` when it may save a grounding of ``saves`` seconds."""
+    """The A* expansions of :meth:`SubsetPlan.cooperative` when it may save a grounding of
+    ``saves`` seconds."""
     return min(PLAN_EXPANSIONS, max(PLAN_FLOOR, int(EXPANSIONS_PER_SECOND * saves)))
 
 
@@ -171,15 +172,7 @@ def around(
     other agent keeps to its path planned around the subset's plan (``partial``), at most
     SPAN_SLACK steps before or after its visits: clingo may then move the subset's agents so
     that the others get through. A plan of the stage, when it has one."""
-    spans: dict[AgentId, list[tuple[Node, int, int]]] = {}
-    for i, path in partial.items():
-        if i in members:
-            continue
-        visits: dict[Node, list[int]] = {}
-        for t, n in enumerate(path, start=stage.time):
-            seen = visits.setdefault(n, [t, t])
-            seen[1] = t
-        spans[i] = [(n, t0 - SPAN_SLACK, t1 + SPAN_SLACK) for n, (t0, t1) in visits.items()]
+    spans = {i: spans_of(path, stage.time, SPAN_SLACK) for i, path in partial.items() if i not in members}
     return Attempt(dict.fromkeys(stage.agents, full), spans=spans)
 
 
