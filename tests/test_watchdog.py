@@ -13,13 +13,17 @@ import json
 import resource
 import subprocess
 import sys
+import threading
 import time
 from pathlib import Path
+from typing import Any
+
+import pytest
 
 from dmapf.io import load_instance, load_plan
 from dmapf.limits import MIB
 from dmapf.model import Agent, Event, Grid, Instance
-from dmapf.online import OnlineRun
+from dmapf.online import Abandoned, OnlineRun
 from dmapf.status import Status
 from dmapf.validate import validate
 
@@ -53,13 +57,14 @@ main(sys.argv[2:], prog_name="dmapf")
 
 
 def slow_solve(
-    tmp_path: Path, *args: str, hog_mib: int = 0
+    tmp_path: Path, *args: str, hog_mib: int = 0, instance: dict[str, Any] = POCKET
 ) -> tuple[subprocess.CompletedProcess[str], float]:
-    """``dmapf solve`` on POCKET with slow groundings; the finished process and its wall time."""
+    """``dmapf solve`` on ``instance`` (pocket.json) with slow groundings; the finished process
+    and its wall time."""
     driver = tmp_path / "slow.py"
     driver.write_text(SLOW_GROUNDING)
     inst = tmp_path / "pocket.json"
-    inst.write_text(json.dumps(POCKET))
+    inst.write_text(json.dumps(instance))
     started = time.monotonic()
     done = subprocess.run(
         [sys.executable, str(driver), str(hog_mib), "solve", str(inst), *args],
@@ -82,6 +87,24 @@ def test_a_grounding_past_the_time_limit_is_answered_for_by_the_watchdog(tmp_pat
     report = validate(load_instance(tmp_path / "pocket.json"), load_plan(plan))
     assert report.ok, report.violations
     assert "solved: makespan 5" in done.stdout
+
+
+def test_a_grounding_past_a_stage_limit_is_answered_for_and_the_run_goes_on(tmp_path: Path) -> None:
+    # an obstacle removed at time 1: a second stage, whose groundings are slow too
+    instance = {**POCKET, "events": [{"time": 1, "remove_obstacles": [[2, 1]]}]}
+    plan, stats = tmp_path / "plan.json", tmp_path / "stats.json"
+    done, wall = slow_solve(
+        tmp_path, "--stage-timeout", "2", "-o", str(plan), "--stats", str(stats), instance=instance
+    )
+    assert done.returncode == 0, done.stderr
+    assert wall < 2 * 2 + 4  # two stages, each answered 0.2 s past its limit; a margin for a loaded machine
+    first, second = json.loads(stats.read_text())
+    assert first["status"] == second["status"] == "ok"
+    assert first["makespan"] == 5 and first["optimal"] is False and first["lower_bound"] == 3
+    assert "new solver session" in done.stderr
+    whole = load_instance(tmp_path / "pocket.json")
+    report = validate(whole, load_plan(plan))
+    assert report.ok, report.violations
 
 
 def test_a_grounding_near_the_memory_limit_is_answered_for_by_the_watchdog(tmp_path: Path) -> None:
@@ -160,6 +183,64 @@ def test_answer_now_before_the_session_began_the_stage_has_no_plan() -> None:
     result = runner.answer_now("the limit")
     assert [r.status for r in result.stages] == [Status.OK, Status.TIMEOUT]
     assert result.stages[1].lower_bound == 2 and result.plan is None
+
+
+def test_a_rescued_stage_is_executed_and_the_run_goes_on_with_a_new_session(
+    monkeypatch: pytest.MonkeyPatch,
+) -> None:
+    """OnlineRun.rescue while stage 1's session is inside a grounding (held here until released)."""
+    import dmapf.asp.control as ctlx
+
+    real, inside, release = ctlx.ground, threading.Event(), threading.Event()
+
+    def held(control: Any, parts: Any, stats: Any) -> None:
+        if any(name.startswith("step") for name, _ in parts) and runner.stages:
+            inside.set()
+            release.wait(30)
+        real(control, parts, stats)
+
+    monkeypatch.setattr(ctlx, "ground", held)
+    two = Instance(
+        CORRIDOR.grid,
+        CORRIDOR.agents,
+        events=(CORRIDOR.events[0], Event(6, add_obstacles=((3, 1),))),
+    )
+    runner = OnlineRun(two, stage_timeout=60)
+    assert runner.rescue("nothing to answer for") is None  # no stage in progress
+    runner.start()
+    ended: list[BaseException | None] = []
+
+    def stage_one() -> None:
+        try:
+            runner.observe(two.events[0], 0)
+            ended.append(None)
+        except BaseException as exc:
+            ended.append(exc)
+
+    old = runner.session
+    worker = threading.Thread(target=stage_one)
+    worker.start()
+    assert inside.wait(30)
+    assert not runner.overdue(0.2)  # within its minute
+    assert runner.rescue("the stage's limit") is True
+    assert runner.session is not old and runner.stages[1].status is Status.OK
+    assert runner.stages[1].message == "the stage's limit"
+    runner.replay()  # the event at 6, on the new session
+    release.set()
+    worker.join(30)
+    assert len(ended) == 1 and isinstance(ended[0], Abandoned)  # its late answer is not taken
+    assert [(r.time, r.status) for r in runner.stages] == [(0, Status.OK), (2, Status.OK), (6, Status.OK)]
+    result = runner.result()
+    assert result.plan is not None
+    report = validate(two, result.plan)
+    assert report.ok, report.violations
+
+
+def test_a_stage_of_the_paper_encoding_is_not_rescued() -> None:
+    runner = OnlineRun(CORRIDOR, encoding="paper")
+    runner.start()
+    runner._change(CORRIDOR.events[0], 0)  # a stage in progress
+    assert runner.rescue("the limit") is False  # the paper's session cannot take up a run
 
 
 # ---- dmapf bench deadlines ---------------------------------------------------------------------

@@ -48,6 +48,11 @@ log = logging.getLogger(__name__)
 P = ParamSpec("P")
 
 
+class Abandoned(Exception):
+    """Raised in the thread whose stage another thread answered for (:meth:`OnlineRun.rescue`):
+    its session was replaced, its answer comes too late; the thread is to end quietly."""
+
+
 @dataclass(kw_only=True)
 class StageRecord(SolveStats):
     """One stage's record, those of ``dmapf solve --stats`` (docs/semantics.md, section 11): the
@@ -126,8 +131,9 @@ class OnlineRun:
         self.stage_timeout = stage_timeout
         mib = default_memory_limit_mib() if memory_limit_mib is None else memory_limit_mib
         horizon = max_horizon if max_horizon is not None else _default_cap(instance)
-        args = SessionArgs(instance, method, horizon, solver_args, mib * MIB)
-        self.session: Session = new_session(Encoding.parse(encoding), args)
+        self._encoding = Encoding.parse(encoding)
+        self._args = SessionArgs(instance, method, horizon, solver_args, mib * MIB)
+        self.session: Session = new_session(self._encoding, self._args)
         self.plan: Plan | None = None
         self.stages: list[StageRecord] = []
         self.stage_plans: list[Plan] = []
@@ -146,17 +152,21 @@ class OnlineRun:
         self._lock = threading.Lock()
         self._pending: tuple[int, Plan | None, frozenset[AgentId], int, int] | None = None
         self._observed = 0
+        self._stage_limit: float | None = None  # the stage in progress's own deadline (rescue)
 
     # ---- the live API ---------------------------------------------------------------------------
 
     def start(self, deadline: float | None = None) -> StageRecord:
         """Solve MAPF (stage 0) and start executing at time 0; answer by ``deadline`` (a
         ``time.monotonic()`` value) as well as by the run's limits."""
+        stage_deadline = self._stage_deadline(deadline)
         with self._lock:
-            self.session.anytime = None  # (the session sets its own when its stage begins)
+            session = self.session
+            session.anytime = None  # (the session sets its own when its stage begins)
             self._pending = (0, None, frozenset(), len(self.instance.agents), 0)
-        outcome = self.session.solve_initial(self._stage_deadline(deadline))
-        return self._record(outcome)
+            self._stage_limit = stage_deadline
+        outcome = session.solve_initial(stage_deadline)
+        return self._record(outcome, session)
 
     def advance(self, t: int) -> dict[AgentId, Vertex]:
         """Execute the plan up to time ``t``; the positions of the agents present then.
@@ -182,8 +192,10 @@ class OnlineRun:
         stage_deadline = self._stage_deadline(deadline)
         with self._lock:  # the state changes of the event, whole or not at all for answer_now
             change = self._change(event, index)
-        outcome = self.session.solve_change(change, stage_deadline)
-        return self._record(outcome)
+            session = self.session
+            self._stage_limit = stage_deadline
+        outcome = session.solve_change(change, stage_deadline)
+        return self._record(outcome, session)
 
     def _change(self, event: Event, index: int | None) -> Change:
         """The event's effects on the run's state, and the change the session solves; the stage
@@ -225,13 +237,42 @@ class OnlineRun:
 
     def replay(self, on_stage: Callable[[StageRecord], None] | None = None) -> None:
         """The batch run's monitor: observe the instance's events in order while the plan holds,
-        passing each stage's record to ``on_stage``. A refused event raises BadInput."""
-        for n, event in enumerate(self.instance.events):
+        passing each stage's record to ``on_stage``. A refused event raises BadInput. After a
+        :meth:`rescue`, replay again goes on from the event after the rescued stage's."""
+        events = self.instance.events
+        for n in range(self._observed, len(events)):
             if self.status is not Status.OK:
                 break
-            rec = self.observe(event, n)
+            rec = self.observe(events[n], n)
             if on_stage is not None:
                 on_stage(rec)
+
+    def overdue(self, grace: float) -> bool:
+        """Whether the stage in progress has run ``grace`` seconds past its own deadline (that of
+        :meth:`start` or :meth:`observe`: the stage's limit, the run's, or the caller's)."""
+        limit = self._stage_limit
+        return self._pending is not None and limit is not None and time.monotonic() >= limit + grace
+
+    def rescue(self, why: str) -> bool | None:
+        """The stage in progress answered for from another thread, while its session may be
+        inside clingo past the stage's deadline (a grounding cannot be interrupted): its best
+        plan (:class:`dmapf.asp.session.Anytime`, marked not optimal unless proven) is recorded
+        and executed, and the run goes on with a new session of the same encoding, on which
+        :meth:`replay` continues with the next event. The thread of the old session ends with
+        :class:`Abandoned` when its clingo call returns (its deadline has passed by then, so it
+        winds down at once). True: rescued; None: no stage is in progress (it has just
+        answered); False: the run cannot go on (the stage knows no plan yet, or the encoding
+        cannot take up a run at a change, the paper's): the caller answers with :meth:`answer_now`."""
+        with self._lock:
+            if self._pending is None:
+                return None
+            anytime = self.session.anytime
+            if anytime is None or anytime.best is None or not self.session.resumes:
+                return False
+            outcome = anytime.outcome(why)  # the stage's time is what it took until now
+            self.session = new_session(self._encoding, self._args)
+            self._record_locked(outcome)
+        return True
 
     def answer_now(self, why: str) -> RunResult:
         """The run's answer at once, from another thread, while this one may still be working
@@ -347,15 +388,19 @@ class OnlineRun:
                     place=f"{where}.leave[{j}]",
                 )
 
-    def _record(self, outcome: StageOutcome) -> StageRecord:
-        """The stage in progress answered ``outcome``: record it, and execute its plan."""
+    def _record(self, outcome: StageOutcome, session: Session) -> StageRecord:
+        """The stage in progress answered ``outcome`` on ``session``: record it, and execute its
+        plan; Abandoned if the stage was answered for already (:meth:`rescue`)."""
         with self._lock:
+            if session is not self.session:
+                raise Abandoned
             return self._record_locked(outcome)
 
     def _record_locked(self, outcome: StageOutcome) -> StageRecord:
         assert self._pending is not None
         k, before, old, n_agents, n_new = self._pending
         self._pending = None
+        self._stage_limit = None
         self.time = k
         rec = StageRecord(
             **asdict(outcome.stats),

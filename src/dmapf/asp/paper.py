@@ -119,6 +119,9 @@ class PaperSession:
         self._last_change: int | None = None  # k of the last change, the k of path_constraints(t,k)
         self._initial_done = False
         self.anytime: Anytime | None = None  # the stage in progress (the Session protocol)
+        # the paper's program grows with every stage (time steps, agents, tunnels): a new session
+        # cannot take up a run at a change (the Session protocol)
+        self.resumes = False
 
     # --- Session -------------------------------------------------------------------------------
 

@@ -132,9 +132,12 @@ class Session(Protocol):
     """One online run's solver: created for an instance, a method and a memory limit, then asked
     stage by stage. By its ``deadline`` (a ``time.monotonic()`` value) a stage returns: with the
     best plan it knows (``optimal`` says whether it is proven) or, knowing none, ``timeout``.
-    While a stage runs, ``anytime`` says what it knows so far (None before the first stage)."""
+    While a stage runs, ``anytime`` says what it knows so far (None before the first stage).
+    ``resumes``: a new session of this kind can take up a run at any change (its first call
+    :meth:`solve_change`, with no stage solved before on it; :meth:`dmapf.online.OnlineRun.rescue`)."""
 
     anytime: Anytime | None
+    resumes: bool
 
     def solve_initial(self, deadline: float | None) -> StageOutcome:
         """Solve the MAPF instance (stage 0)."""

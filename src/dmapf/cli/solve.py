@@ -191,8 +191,7 @@ def solve_command(
             return EXIT_NEGATIVE
         return _answer(runner[0].answer_now(why), instance, output, stats_path, trace_dir)
 
-    watchdog = Watchdog(answer_now, limit, memory_limit * MIB).start()
-    try:
+    def work() -> None:  # in the run's thread, watched (cli/watchdog.py)
         runner.append(
             OnlineRun(
                 instance,
@@ -206,14 +205,15 @@ def solve_command(
         )
         runner[0].start()
         runner[0].replay()
+
+    watchdog = Watchdog(answer_now, limit, memory_limit * MIB, lambda: runner[0] if runner else None)
+    try:
+        watchdog.run(work)
     except BadInput as exc:  # an event the executed plan cannot honour: name the file it came from
-        watchdog.claim()
         raise exc.located(source=str(instance_path)) from None
-    except BaseException:
-        watchdog.claim()
-        raise
-    watchdog.claim()
     code = _answer(runner[0].result(), instance, output, stats_path, trace_dir)
+    if watchdog.abandoned:  # a thread is still inside clingo: end without waiting for it
+        watchdog.exit(code)
     if code != EXIT_OK:
         sys.exit(code)
 

@@ -64,6 +64,7 @@ class FastSession:
         self._last_plan: Plan | None = None  # the plan of the last stage solved
         self._before: changes.Before | None = None  # --changes min: what the stage compares with
         self.anytime: Anytime | None = None  # the stage in progress (the Session protocol)
+        self.resumes = True  # every stage's program is its own (the Session protocol)
         self.hint_misses = 0  # hints whose window had no plan: a bug (the tests check it stays 0)
         self._base_stats = SolveStats()
         ctlx.load_encodings(self.control, program.ENCODING_PACKAGE, [program.ENCODING_FILE])
@@ -112,6 +113,8 @@ class FastSession:
             path = change.paths.get(a.id) if old else None
             agents.append(self.graphs.stage_agent(a, pos, change.blocked, tunnel, path, home))
         index = (self._stage.index + 1) if self._stage else 1
+        if self._last_plan is None:  # a session taking up the run (OnlineRun.rescue)
+            self._last_plan = change.before
         before = change.before if self.method.changes is Changes.MIN else None
         self._before = changes.Before(before, change.old_agents) if before is not None else None
         return self._solve_stage(index, k, agents, change.prefix, deadline, started)
