@@ -52,9 +52,12 @@ def test_the_subsets_keep_the_agents_with_little_time_to_spare() -> None:
     attempt = subsets.window(stage, 4, frozenset({1, 2}), 3)
     assert attempt.subset and attempt.delays == {1: 3, 2: 3}
     assert subsets.first_members(stage, 12) is None  # all within 10 steps to spare: no subset but all
-    # the ones stuck join, with the next slack class above the tightest agent left out
-    assert subsets.grown(stage, 4, frozenset({1}), {2}) == {1, 2, 3}
-    assert subsets.grown(stage, 9, frozenset({1, 2}), set()) == {1, 2, 3}
+    # the ones stuck join, with the next slack class above the tightest agent left out; when
+    # that is too large, the ones stuck alone
+    assert subsets.grown(stage, 4, frozenset({1}), {2}, len, 3) == ({1, 2, 3}, 3)
+    assert subsets.grown(stage, 9, frozenset({1, 2}), set(), len, 3) == ({1, 2, 3}, 3)
+    assert subsets.grown(stage, 4, frozenset({1}), {2}, len, 2) == ({1, 2}, 2)
+    assert subsets.grown(stage, 9, frozenset({1, 2}), set(), len, 2) == ({1, 2, 3}, 3)  # none stuck
 
 
 def test_the_others_keep_to_their_paths_around_the_subset() -> None:

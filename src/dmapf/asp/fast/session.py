@@ -464,8 +464,14 @@ class FastSession:
             if paths is not None:
                 return Status.OK, paths
             last = (members, stuck, partial)
-            members = subsets.grown(stage, h, members, stuck)
-            units = facts.window_size(stage, subsets.window(stage, h, members, full), h)
+            members, units = subsets.grown(
+                stage,
+                h,
+                members,
+                stuck,
+                lambda larger: facts.window_size(stage, subsets.window(stage, h, larger, full), h),
+                min(allowed, left),
+            )
             # the subset's agents first on their plan but movable (promotions), on a budget that
             # is a share of what the next subset's grounding costs
             paths = ours.cooperative(subsets.cooperative_budget(policy.grounding_seconds(units)))

@@ -6,7 +6,8 @@ the others are planned around it by space-time A* (:func:`dmapf.search.prioritiz
 subset's agents kept exactly on its plan): when that succeeds, the whole team has a plan at h,
 found without the full window. When it does not, the agents that found no way around join the
 subset (Standley's independence detection, the merge driven by who is stuck), with the agents of
-the next slack class (SUBSET_SLACKS), and the larger subset is decided again; at most
+the next slack class (SUBSET_SLACKS; the ones stuck alone when that subset would be too large),
+and the larger subset is decided again; at most
 GROWTH_ROUNDS times, and while a subset's window has at most SUBSET_SHARE of the full window's
 units (grounding grows as the units to the power 1.75, asp/limits.py: such an attempt costs a
 tenth of the full one's grounding at most) and all of them together at most ROUNDS_SHARE times
@@ -22,7 +23,7 @@ The loop itself lives in the session (``FastSession._on_subsets``), which ground
 
 from __future__ import annotations
 
-from collections.abc import Collection
+from collections.abc import Callable, Collection
 from dataclasses import dataclass
 
 from dmapf.asp.fast.attempts import EXPANSIONS_PER_SECOND, Attempt, previous_nodes, spans_of, walker
@@ -77,17 +78,29 @@ def first_members(stage: Stage, h: int) -> frozenset[AgentId] | None:
 
 
 def grown(
-    stage: Stage, h: int, members: frozenset[AgentId], stuck: Collection[AgentId]
-) -> frozenset[AgentId]:
-    """The next subset: ``members``, the agents ``stuck`` around their plan, and the agents of the
-    next slack class above the tightest one not yet taken."""
+    stage: Stage,
+    h: int,
+    members: frozenset[AgentId],
+    stuck: Collection[AgentId],
+    size: Callable[[frozenset[AgentId]], int],
+    room: float,
+) -> tuple[frozenset[AgentId], int]:
+    """The next subset and its window's ``size`` in units: ``members``, the agents ``stuck``
+    around their plan, and the agents of the next slack class above the tightest one not yet
+    taken; when that has more than ``room`` units, ``members`` and the ones stuck alone (the
+    smaller step of independence detection's merge, which may still fit)."""
     out = set(members) | set(stuck)
     outside = [slack(stage, h, i) for i in stage.agents if i not in out]
     if outside:
         least = min(outside)
         m = next((m for m in SUBSET_SLACKS if m >= least), least)
         out |= {i for i in stage.agents if slack(stage, h, i) <= m}
-    return frozenset(out)
+    larger = frozenset(out)
+    units = size(larger)
+    if units > room and stuck:
+        larger = members | frozenset(stuck)
+        units = size(larger)
+    return larger, units
 
 
 def window(stage: Stage, h: int, members: frozenset[AgentId], full: int) -> Attempt:
