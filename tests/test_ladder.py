@@ -33,7 +33,7 @@ from dmapf.model import AtGoal, Instance, Plan
 from dmapf.status import Status
 from dmapf.validate import validate
 from test_properties import _run, instances
-from test_subset_proofs import AGENTS, ROWS
+from test_subset_proofs import AGENTS, ROWS, _stage
 
 METHODS = [
     MethodSpec(MethodName.REPLAN),
@@ -170,3 +170,36 @@ def test_the_search_decides_horizons_on_the_ladder() -> None:
     assert with_ladder.costs is not None and without.costs is not None
     assert with_ladder.costs.makespan == without.costs.makespan > 4  # the distances' bound is 4
     assert with_ladder.plan is not None and validate(inst, with_ladder.plan).ok
+
+
+def test_the_ladder_is_grounded_only_when_its_own_window_fits_the_budget() -> None:
+    """The ladder's window (of a horizon above h) is checked against the budget when it is about
+    to be grounded, not only h's own: with a budget that takes h's full window but not the
+    ladder's, nothing larger than the budget allows is grounded, and the stage answers by its
+    limit (no plan: the refusal) instead of overrunning it."""
+    inst = Instance(grid_from_rows(ROWS, 5, lambda y, m: BadInput(m)), AGENTS)
+    stage = _stage(inst)
+    lb = 4  # the distances' bound
+    own = window_size(stage, full_window(stage, lb), lb)
+    above = window_size(stage, full_window(stage, lb + 1), lb + 1)
+    assert own < above
+    grounded: list[int] = []
+    ground = FastSession._ground_attempt
+
+    def recorded(session: FastSession, h: int, attempt: Any, units: int, *rest: Any) -> Any:
+        grounded.append(units)
+        return ground(session, h, attempt, units, *rest)
+
+    def refusal(_budget: Any, units: int, _deadline: float | None) -> str | None:
+        return "too large for the test's budget" if units > own else None
+
+    with pytest.MonkeyPatch.context() as mp:
+        mp.setattr(policy, "prioritized_hint", lambda *_, **__: None)
+        mp.setattr(FastSession, "_on_subsets", _undecided)
+        mp.setattr(FastSession, "_ladder_top", lambda _s, _stage, h, *_: h + 1)  # a ladder everywhere
+        mp.setattr(FastSession, "_ground_attempt", recorded)
+        mp.setattr(fast_session.Budget, "refusal", refusal)
+        result = _run(inst, MethodSpec(MethodName.REPLAN))
+    assert max(grounded, default=0) <= own
+    assert result.status is Status.TIMEOUT and result.plan is None
+    assert "too large for the test's budget" in result.stages[0].message

@@ -353,6 +353,9 @@ class FastSession:
                 if ctlx.expired(deadline):
                     return proven, f"stopped at horizon {h}: the deadline passed"
                 if not (grounded and attempt is tries[-1]):  # a solve only needs no budget
+                    if top is not None and attempt is tries[-1]:  # the ladder may ground top's window,
+                        # and the attempts before it took time since _ladder_top's check
+                        units = max(units, facts.window_size(stage, policy.full_window(stage, top), top))
                     refusal = self.budget.refusal(units, deadline) or ""
                 if refusal:  # the attempts after it are larger still
                     break
