@@ -70,3 +70,21 @@ def test_the_paths_found_beside_the_stuck_ones_are_handed_back() -> None:
     assert paths is None and stuck == [2]
     assert set(partial) == {1, 3} and partial[1] == fixed
     assert validate(Instance(inst.grid, (inst.agents[0], inst.agents[2])), plan_of([one, three], partial)).ok
+
+
+def test_the_agents_left_untried_by_the_budget_are_not_named_stuck() -> None:
+    """Three free rows, an agent on each: with a budget of one expansion, only the first one
+    planned is tried (A* stops at once: it is named), the others are not tried and not named;
+    with enough budget, everyone has a path."""
+    inst = Instance(
+        grid_of([".....", "@@@@@", ".....", "@@@@@", "....."]),
+        (Agent(1, (0, 0), (4, 0)), Agent(2, (0, 2), (4, 2)), Agent(3, (0, 4), (4, 4))),
+    )
+    one, two, three = stage_agents(inst)
+    fixed = _nodes(one, [(0, 0), (1, 0), (2, 0), (3, 0), (4, 0)])
+    others = [walker(two), walker(three)]
+    paths, stuck = prioritized.extend([walker(one, fixed)], others, 0, 10, stay=True, following=False, budget=1)
+    assert paths is None and len(stuck) <= 1
+    paths, stuck = prioritized.extend([walker(one, fixed)], others, 0, 10, stay=True, following=False)
+    assert stuck == [] and paths is not None
+    assert validate(inst, plan_of([one, two, three], paths)).ok

@@ -356,7 +356,8 @@ def extend(
     planned around them by space-time A* (longest first): every walker's nodes and no one stuck;
     or None and the walkers that found no way: a fixed one whose nodes are not free, or the
     others that found no path around those before them (a pass goes on without them, so that
-    all of them are known). Those stuck go first among the others in the next pass, at most
+    all of them are known; when the ``budget`` or the ``deadline`` runs out, the walkers not
+    tried yet are not among them). Those stuck go first among the others in the next pass, at most
     ``tries`` passes; when they were first already, they are stuck for the fixed walkers' sake.
     ``partial``, if given, receives the last pass's paths (all but the stuck walkers')."""
     res = _Reservations(stay, following)
@@ -373,7 +374,11 @@ def extend(
         ours = copy.deepcopy(res)
         mine = dict(out)
         stuck = []
+        tried = 0
         for w in order:
+            if budget <= 0 or expired(deadline):
+                break  # the walkers not tried are not known to be stuck
+            tried += 1
             path, used = _astar(w, ours, k, limit, budget, deadline)
             budget -= used
             if path is None:
@@ -381,13 +386,18 @@ def extend(
                 continue
             ours.take(w, path, k)
             mine[w.id] = path
-        if not stuck:
+        if tried == len(order) and not stuck:
             return mine, []
         if partial is not None:
             partial.clear()
             partial.update(mine)
         ids = [w.id for w in stuck]
-        if [w.id for w in order[: len(stuck)]] == ids or budget <= 0 or expired(deadline):
+        if (
+            tried < len(order)
+            or budget <= 0
+            or expired(deadline)
+            or [w.id for w in order[: len(stuck)]] == ids
+        ):
             break
         order = [*stuck, *(w for w in order if w.id not in ids)]
     return None, [w.id for w in stuck]

@@ -49,6 +49,9 @@ ROUNDS_SHARE = 3.0
 # others before them): a share of what the next subset's grounding costs, at least PLAN_FLOOR,
 # at most PLAN_EXPANSIONS (a quarter of a second)
 EXTEND_EXPANSIONS = 30_000
+# ... at least this many for each agent planned around the subset (the 30,000 were set on 40
+# agents; 200 agents on a 32x32 map used them up before half of them had a path)
+EXTEND_EXPANSIONS_PER_AGENT = 750
 PLAN_EXPANSIONS = 100_000
 PLAN_FLOOR = 20_000
 # In the last subset's window with the others around it (:func:`around`, of the same size at
@@ -135,14 +138,17 @@ class SubsetPlan:
         return fixed, others
 
     def extended(
-        self, budget: int = EXTEND_EXPANSIONS, partial: dict[AgentId, list[Node]] | None = None
+        self, budget: int | None = None, partial: dict[AgentId, list[Node]] | None = None
     ) -> tuple[dict[AgentId, list[Node]] | None, set[AgentId]]:
         """The members kept on their plans exactly, the others planned around them
         (:func:`dmapf.search.prioritized.extend`), every arrival by ``h``, within ``budget`` A*
-        expansions: each agent's nodes from the stage's time on; or None and the ones stuck
+        expansions (default: EXTEND_EXPANSIONS, or EXTEND_EXPANSIONS_PER_AGENT for each of the
+        others if more): each agent's nodes from the stage's time on; or None and the ones stuck
         (``partial`` receives the paths of the others). The fewest changes' subsets
         (asp/fast/changes.py) are completed so too."""
         fixed, others = self.walkers()
+        if budget is None:
+            budget = max(EXTEND_EXPANSIONS, EXTEND_EXPANSIONS_PER_AGENT * len(others))
         paths, stuck = prioritized.extend(
             fixed,
             others,
