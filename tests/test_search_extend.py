@@ -83,7 +83,9 @@ def test_the_agents_left_untried_by_the_budget_are_not_named_stuck() -> None:
     one, two, three = stage_agents(inst)
     fixed = _nodes(one, [(0, 0), (1, 0), (2, 0), (3, 0), (4, 0)])
     others = [walker(two), walker(three)]
-    paths, stuck = prioritized.extend([walker(one, fixed)], others, 0, 10, stay=True, following=False, budget=1)
+    paths, stuck = prioritized.extend(
+        [walker(one, fixed)], others, 0, 10, stay=True, following=False, budget=1
+    )
     assert paths is None and len(stuck) <= 1
     paths, stuck = prioritized.extend([walker(one, fixed)], others, 0, 10, stay=True, following=False)
     assert stuck == [] and paths is not None

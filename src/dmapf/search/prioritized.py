@@ -392,12 +392,7 @@ def extend(
             partial.clear()
             partial.update(mine)
         ids = [w.id for w in stuck]
-        if (
-            tried < len(order)
-            or budget <= 0
-            or expired(deadline)
-            or [w.id for w in order[: len(stuck)]] == ids
-        ):
+        if [w.id for w in order[: len(stuck)]] == ids or budget <= 0 or expired(deadline):
             break
         order = [*stuck, *(w for w in order if w.id not in ids)]
     return None, [w.id for w in stuck]
