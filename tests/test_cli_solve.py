@@ -378,3 +378,16 @@ def test_a_missing_extra_is_one_line_naming_it(tmp_path: Path) -> None:
     assert drawn.stderr.splitlines() == [
         "dmapf: error: this command needs PIL, from dmapf's render extra: pip install 'dmapf[render]'"
     ]
+
+
+def test_usage_errors_are_one_line_naming_the_option_and_the_help() -> None:
+    """Click's usage errors keep their exit code 2 and say what is wrong on one line, with the
+    command whose --help explains it; a group called alone still shows its help."""
+    one_line_error(
+        invoke("solve", "x.yaml", "--stage-timeout", "-1"), 2, "'--stage-timeout'", "solve --help'"
+    )
+    one_line_error(invoke("solve", "x.yaml", "--width", "x"), 2, "'--width'", "not a valid integer")
+    one_line_error(invoke("solve"), 2, "Missing argument 'INSTANCE'")
+    one_line_error(invoke("--bogus"), 2, "No such option '--bogus'", " --help'")
+    alone = invoke()
+    assert alone.exit_code in (0, 2) and "Usage: " in alone.output and "Commands:" in alone.output

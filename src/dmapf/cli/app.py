@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import logging
 import sys
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from functools import wraps
 from pathlib import Path
 from typing import Any, NoReturn, TextIO, TypeVar
@@ -80,8 +80,43 @@ def refuse_overwrite(path: Path | None, force: bool) -> None:
         raise BadInput("exists; pass --force to overwrite it", source=str(path))
 
 
+class _NeverRaised(click.UsageError):
+    """Stands for NoArgsIsHelpError under click 8.1, which has none."""
+
+
+# click 8.2 on: a group called without a command raises this usage error, whose message is the help
+_NO_ARGS_IS_HELP: type[click.UsageError] = getattr(click.exceptions, "NoArgsIsHelpError", _NeverRaised)
+
+
 class Group(click.Group):
-    """Click's usage errors exit 2 already; keep their message to one line."""
+    """Click's usage errors (an unknown option, a bad or missing value) exit 2 already; their
+    message is kept to one line here, as dmapf's own errors are (click prints the usage, a hint
+    and the error on four)."""
+
+    def main(  # type: ignore[override]
+        self,
+        args: Sequence[str] | None = None,
+        prog_name: str | None = None,
+        complete_var: str | None = None,
+        standalone_mode: bool = True,
+        **extra: Any,
+    ) -> Any:
+        if not standalone_mode:
+            return super().main(args, prog_name, complete_var, False, **extra)
+        try:
+            code = super().main(args, prog_name, complete_var, False, **extra)
+        except _NO_ARGS_IS_HELP as e:  # `dmapf` alone: the help, as click shows it
+            e.show()
+            sys.exit(e.exit_code)
+        except click.UsageError as e:
+            where = f" (see '{e.ctx.command_path} --help')" if e.ctx is not None else ""
+            fail(f"error: {e.format_message()}{where}", e.exit_code)
+        except click.ClickException as e:
+            e.show()
+            sys.exit(e.exit_code)
+        except click.Abort:
+            fail("aborted", 1)
+        sys.exit(code if isinstance(code, int) else EXIT_OK)
 
 
 class _Stderr(logging.StreamHandler[TextIO]):
