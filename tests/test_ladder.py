@@ -172,6 +172,11 @@ def test_the_search_decides_horizons_on_the_ladder() -> None:
     assert with_ladder.plan is not None and validate(inst, with_ladder.plan).ok
 
 
+def _one_above(_session: FastSession, stage: Any, h: int, *_: Any) -> tuple[int, int]:
+    """FastSession._ladder_top deciding every horizon on the window one above it (to ground)."""
+    return h + 1, window_size(stage, full_window(stage, h + 1), h + 1)
+
+
 def test_the_ladder_is_grounded_only_when_its_own_window_fits_the_budget() -> None:
     """The ladder's window (of a horizon above h) is checked against the budget when it is about
     to be grounded, not only h's own: with a budget that takes h's full window but not the
@@ -196,7 +201,7 @@ def test_the_ladder_is_grounded_only_when_its_own_window_fits_the_budget() -> No
     with pytest.MonkeyPatch.context() as mp:
         mp.setattr(policy, "prioritized_hint", lambda *_, **__: None)
         mp.setattr(FastSession, "_on_subsets", _undecided)
-        mp.setattr(FastSession, "_ladder_top", lambda _s, _stage, h, *_: h + 1)  # a ladder everywhere
+        mp.setattr(FastSession, "_ladder_top", _one_above)  # a ladder everywhere
         mp.setattr(FastSession, "_ground_attempt", recorded)
         mp.setattr(fast_session.Budget, "refusal", refusal)
         result = _run(inst, MethodSpec(MethodName.REPLAN))

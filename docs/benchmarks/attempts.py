@@ -62,10 +62,10 @@ def attempt_at(
 
 
 def on_ladder(
-    self: FastSession, h: int, top: int, deadline: float | None, stats: SolveStats
+    self: FastSession, h: int, top: int, deadline: float | None, stats: SolveStats, units: int | None = None
 ) -> tuple[Status, list[clingo.Symbol]]:
     started, ground, before = time.perf_counter(), stats.ground_s, self._attempt
-    out = _on_ladder(self, h, top, deadline, stats)
+    out = _on_ladder(self, h, top, deadline, stats, units)
     s = self._stage.index if self._stage is not None else "?"
     new = " (its window grounded now)" if self._attempt > before else ""
     print(

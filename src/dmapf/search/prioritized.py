@@ -374,11 +374,9 @@ def extend(
         ours = copy.deepcopy(res)
         mine = dict(out)
         stuck = []
-        tried = 0
         for w in order:
             if budget <= 0 or expired(deadline):
                 break  # the walkers not tried are not known to be stuck
-            tried += 1
             path, used = _astar(w, ours, k, limit, budget, deadline)
             budget -= used
             if path is None:
@@ -386,8 +384,9 @@ def extend(
                 continue
             ours.take(w, path, k)
             mine[w.id] = path
-        if tried == len(order) and not stuck:
-            return mine, []
+        else:  # every walker tried
+            if not stuck:
+                return mine, []
         if partial is not None:
             partial.clear()
             partial.update(mine)

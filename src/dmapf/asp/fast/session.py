@@ -341,7 +341,7 @@ class FastSession:
                     search.record(h, decided is Status.OK)
                     continue
             tries = policy.attempts(h, full, stage, first, hint, self._corridors)
-            top = self._ladder_top(stage, h, search.lo, plans, deadline)
+            top, top_units = self._ladder_top(stage, h, search.lo, plans, deadline) or (None, 0)
             grounded = top is not None and self._ladder is not None and self._ladder.horizon == top
             if grounded:  # the ladder decides h for a solve: no narrower window is worth more
                 tries = tries[-1:]
@@ -353,14 +353,14 @@ class FastSession:
                 if ctlx.expired(deadline):
                     return proven, f"stopped at horizon {h}: the deadline passed"
                 if not (grounded and attempt is tries[-1]):  # a solve only needs no budget
-                    if top is not None and attempt is tries[-1]:  # the ladder may ground top's window,
-                        # and the attempts before it took time since _ladder_top's check
-                        units = max(units, facts.window_size(stage, policy.full_window(stage, top), top))
+                    if top is not None and attempt is tries[-1]:  # the ladder may ground top's window
+                        # (checked again: the attempts before it took time since _ladder_top's check)
+                        units = max(units, top_units)
                     refusal = self.budget.refusal(units, deadline) or ""
                 if refusal:  # the attempts after it are larger still
                     break
                 if top is not None and attempt is tries[-1]:
-                    status, symbols = self._on_ladder(h, top, deadline, stats)
+                    status, symbols = self._on_ladder(h, top, deadline, stats, top_units or None)
                 else:
                     status, symbols = self._attempt_at(h, attempt, units, deadline, stats)
                 if status is Status.OK:
@@ -499,24 +499,24 @@ class FastSession:
 
     def _ladder_top(
         self, stage: Stage, h: int, lo: int, plans: dict[int, Plan], deadline: float | None
-    ) -> int | None:
+    ) -> tuple[int, int] | None:
         """The horizon at or above ``h`` whose full window is to decide ``h`` (asp/fast/ladder.py),
-        or None for ``h``'s own: the ladder's when one is grounded there; else the search's live
-        or kept full window above ``h`` (grounded already); else, below a horizon with a plan, the
-        window LADDER_SPAN above ``h`` (at most that horizon), when it is worth it
-        (ladder.enough_undecided, the horizons up to ``lo`` being decided, and ladder.worth_a_window)
-        and fits the budget."""
+        with the units of that window still to ground (0: grounded already), or None for ``h``'s
+        own: the ladder's when one is grounded there; else the search's live or kept full window
+        above ``h`` (grounded already); else, below a horizon with a plan, the window LADDER_SPAN
+        above ``h`` (at most that horizon), when it is worth it (ladder.enough_undecided, the
+        horizons up to ``lo`` being decided, and ladder.worth_a_window) and fits the budget."""
         settings = self.settings
         if settings.objective is not Objective.MAKESPAN or settings.at_goal is not AtGoal.STAY:
             return None
         if h in plans:
             return None
         if self._ladder is not None and self._ladder.horizon >= h:
-            return self._ladder.horizon
+            return self._ladder.horizon, 0
         if self._found is not None and self._found[1] > h and self._full(stage, self._found):
-            return self._found[1]
+            return self._found[1], 0
         if self._kept is not None and self._kept[1] > h:
-            return self._kept[1]
+            return self._kept[1], 0
         above = [x for x in plans if x > h]
         if not above:
             return None
@@ -527,13 +527,14 @@ class FastSession:
         high_units, own_units = (facts.window_size(stage, policy.full_window(stage, x), x) for x in (high, h))
         if not worth_a_window(high_units, own_units) or self.budget.refusal(high_units, deadline):
             return None
-        return high
+        return high, high_units
 
     def _on_ladder(
-        self, h: int, top: int, deadline: float | None, stats: SolveStats
+        self, h: int, top: int, deadline: float | None, stats: SolveStats, units: int | None = None
     ) -> tuple[Status, list[clingo.Symbol]]:
         """Decide horizon ``h`` on the full window of ``top``: the ladder's, the search's live or
-        kept attempt there, or a new one grounded now; its rung of ``h`` on."""
+        kept attempt there, or a new one grounded now (of ``units``, sized here if not given);
+        its rung of ``h`` on."""
         stage = self._stage
         assert stage is not None
         ctl = self.control
@@ -549,7 +550,8 @@ class FastSession:
                 self._kept = None
             else:
                 window = policy.full_window(stage, top)
-                n, query = self._ground_attempt(top, window, facts.window_size(stage, window, top), stats)
+                size = units if units is not None else facts.window_size(stage, window, top)
+                n, query = self._ground_attempt(top, window, size, stats)
                 ladder = Ladder(stage.index, n, top, query)
             ladder.add_program(ctl)
             self._ladder = ladder
