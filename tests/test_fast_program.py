@@ -94,7 +94,9 @@ def test_the_attempt_facts_use_the_renamed_fact_predicates() -> None:
     made = facts.attempt_facts(grid, stage, 7, attempt)
     names = {sym.name for sym in made}
     assert names == {program.renamed(p, 7) for p in program.FACT_PREDICATES}
-    assert all(sym.arguments[:2] == [clingo.Number(0), clingo.Number(7)] for sym in made)
+    # the names say the stage and the attempt: the facts start with the agent
+    assert all(sym.arguments[0] == clingo.Number(1) for sym in made)
+    assert clingo.Function(program.renamed("delay", 7), [clingo.Number(1), clingo.Number(2)]) in made
 
 
 def test_the_copy_of_an_attempt_grounds_only_its_own_atoms() -> None:

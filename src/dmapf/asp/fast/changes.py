@@ -216,7 +216,6 @@ def changes_facts(
 ) -> Iterator[Symbol]:
     """The facts of the changes part for attempt ``n`` at horizon ``h`` (``optimal``: h*);
     ``most``: at most this many changed paths (the first measure; makespan objective only)."""
-    S, N = number(stage.index), number(n)
     stay = settings.at_goal is AtGoal.STAY
     k = stage.time
 
@@ -224,29 +223,29 @@ def changes_facts(
         return program.renamed(p, n)
 
     if most is not None:
-        yield Function(name("most"), [S, N, Function("path"), number(most)])
+        yield Function(name("most"), [Function("path"), number(most)])
     for measure, p in (PRIORITIES if h == optimal else SLACK_PRIORITIES).items():
-        yield Function(name("prio"), [S, N, Function(measure), number(p)])
+        yield Function(name("prio"), [Function(measure), number(p)])
     if h > optimal:
-        yield Function(name("late"), [S, N, number(optimal)])
+        yield Function(name("late"), [number(optimal)])
     for a in sorted(before.old & set(stage.agents)):
         r = before.plan.by_agent.get(a)
         if r is None:
             continue
         A = number(a)
-        yield Function(name("old"), [S, N, A])
+        yield Function(name("old"), [A])
         for v in set(r.vertices()):
-            yield Function(name("onpath"), [S, N, A, number(vertex_id(grid, v))])
+            yield Function(name("onpath"), [A, number(vertex_id(grid, v))])
         for t in range(k + 1, h + 1):
             was = before.plan.position(a, t, stay)
             if was is None:
-                yield Function(name("gone"), [S, N, A, number(t)])
+                yield Function(name("gone"), [A, number(t)])
             else:
-                yield Function(name("was"), [S, N, A, number(t), number(vertex_id(grid, was))])
+                yield Function(name("was"), [A, number(t), number(vertex_id(grid, was))])
         # after h every plan of the attempt has the agent at its goal (stay) or gone (vanish)
         after: Vertex | None = stage.agents[a].agent.goal if stay else None
         if any(before.plan.position(a, t, stay) != after for t in range(h + 1, before.plan.horizon + 1)):
-            yield Function(name("tail"), [S, N, A])
+            yield Function(name("tail"), [A])
 
 
 def window_cells(stage: Stage, h: int, attempt: Attempt) -> int:

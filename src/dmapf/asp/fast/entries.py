@@ -91,7 +91,7 @@ def forbid_program(attempt: int) -> str:
     """The constraint of attempt ``attempt``: no agent on a banned vertex after the stage's time
     (it reads the attempt's own copy of ``at``, see :mod:`dmapf.asp.fast.program`)."""
     at = renamed("at", attempt)
-    return f":- {at}(s,a,A,N,T), vx(N,V), banned(s,a,A,V), stagetime(s,K), T > K.\n"
+    return f":- {at}(A,N,T), vx(N,V), banned(s,a,A,V), stagetime(s,K), T > K.\n"
 
 
 def budget(quick: policy.QuickLimits) -> policy.QuickLimits:

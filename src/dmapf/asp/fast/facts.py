@@ -8,7 +8,7 @@ or parsed. Three kinds, by the program part that reads them:
 - a stage's (``stage(s)``): its time, the agents, their goals, entries, paths and tunnels;
   and, added with each attempt for the nodes it may use first, each node's distances ``dd``;
 - an attempt's (``step(s,a,h)``): its delay bounds, corridors and spans, under the attempt's own
-  predicate names (:mod:`dmapf.asp.fast.program`).
+  predicate names (:mod:`dmapf.asp.fast.program`), which say the stage and the attempt.
 """
 
 from __future__ import annotations
@@ -179,20 +179,18 @@ def distance_facts(stage: Stage, attempt: Attempt) -> list[Symbol]:
 
 
 def attempt_facts(grid: Grid, stage: Stage, n: int, attempt: Attempt) -> list[Symbol]:
-    """The facts of attempt ``n`` (its delay bounds, corridors, spans), under its own names."""
+    """The facts of attempt ``n`` (its delay bounds, corridors, spans), under its own names (which
+    say the stage and the attempt, so the facts do not)."""
     s = stage.index
-    S, N = number(s), number(n)
     delay, narrowed, keep, span = (renamed(p, n) for p in ("delay", "narrowed", "keep", "span"))
-    out = [Function(delay, [S, N, number(i), number(d)]) for i, d in attempt.delays.items()]
+    out = [Function(delay, [number(i), number(d)]) for i, d in attempt.delays.items()]
     for i, vs in attempt.narrow.items():
         A = number(i)
-        out.append(Function(narrowed, [S, N, A]))
-        out.extend(Function(keep, [S, N, A, number(vertex_id(grid, v))]) for v in vs)
+        out.append(Function(narrowed, [A]))
+        out.extend(Function(keep, [A, number(vertex_id(grid, v))]) for v in vs)
         if OUT in stage.agents[i].graph.links:
-            out.append(Function(keep, [S, N, A, node_symbol(s, i, OUT)]))
+            out.append(Function(keep, [A, node_symbol(s, i, OUT)]))
     for i, spans in attempt.spans.items():
         A = number(i)
-        out.extend(
-            Function(span, [S, N, A, node_symbol(s, i, m), number(t0), number(t1)]) for m, t0, t1 in spans
-        )
+        out.extend(Function(span, [A, node_symbol(s, i, m), number(t0), number(t1)]) for m, t0, t1 in spans)
     return out

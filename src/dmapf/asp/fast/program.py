@@ -5,7 +5,8 @@ are renamed ``p_n``: those the program defines (:data:`RULE_PREDICATES`) and tho
 attempt's facts (:data:`FACT_PREDICATES`). Grounding an attempt builds the grounder's indices of
 its body predicates; under shared names these would span the atoms of every earlier attempt of
 the run, and a small window grounded after a few full ones would cost as much as they did. The
-copy shows its plan as ``at/5``. A test checks the two lists against the program's rule heads
+copy shows its plan as ``at/5``. The renamed predicates have no stage and attempt arguments:
+their names say both. A test checks the two lists against the program's rule heads
 and bodies (``tests/test_fast_program.py``), so that a new predicate cannot be forgotten.
 """
 
@@ -49,4 +50,4 @@ def step_copy(attempt: int) -> str:
     """The step program with attempt ``attempt``'s own predicate names; its plan is shown as at/5."""
     body = renamed_text(step_program(), attempt)
     at = renamed("at", attempt)
-    return f"{body}\n#show at(s,a,A,N,T) : {at}(s,a,A,N,T).\n"
+    return f"{body}\n#show at(s,a,A,N,T) : {at}(A,N,T).\n"
