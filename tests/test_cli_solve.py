@@ -145,6 +145,29 @@ def test_solve_in_a_real_process(tmp_path: Path) -> None:
     assert checked.returncode == 0 and checked.stdout.startswith("valid:"), checked.stdout
 
 
+def test_a_real_process_ends_once_its_answer_is_out(tmp_path: Path) -> None:
+    """As its own process, `dmapf solve` ends without freeing its ground programs
+    (cli.app.end_process): every line printed, every file written, the exit code kept."""
+    inst_path = write(tmp_path / "inst.json", INSTANCE)
+    plan_path, stats_path = tmp_path / "plan.json", tmp_path / "stats.json"
+    command = [sys.executable, "-m", "dmapf", "solve", str(inst_path), "-o", str(plan_path)]
+    done = subprocess.run([*command, "--stats", str(stats_path)], capture_output=True, text=True, timeout=120)
+    assert done.returncode == 0, done.stderr
+    lines = done.stdout.splitlines()
+    stages = json.loads(stats_path.read_text())
+    assert len(lines) == len(stages) + 1 and lines[-1].startswith("solved: makespan ")
+    valid(load_instance(inst_path), plan_path)
+    unsolvable = write(
+        tmp_path / "unsolvable.json",
+        {"grid": {"rows": ["..@.."]}, "agents": [{"id": 1, "start": [0, 0], "goal": [4, 0]}]},
+    )
+    failed = subprocess.run(
+        [sys.executable, "-m", "dmapf", "solve", str(unsolvable)], capture_output=True, text=True, timeout=120
+    )
+    assert failed.returncode == 1
+    assert failed.stderr.strip().splitlines()[-1].startswith("dmapf: unsat:"), failed.stderr
+
+
 def test_unsolvable_exits_1(tmp_path: Path) -> None:
     inst_path = write(
         tmp_path / "inst.json",

@@ -1,6 +1,6 @@
 """``python -m dmapf``: the same command line as the ``dmapf`` script."""
 
-from dmapf.cli import main
+from dmapf.cli import run
 
 if __name__ == "__main__":
-    main(prog_name="dmapf")
+    run()

@@ -16,6 +16,6 @@ commands on the group :func:`dmapf.cli.app.main`:
 from __future__ import annotations
 
 from dmapf.cli import experiments, files, serve, solve
-from dmapf.cli.app import EXTRAS, main
+from dmapf.cli.app import EXTRAS, main, run
 
-__all__ = ["EXTRAS", "experiments", "files", "main", "serve", "solve"]
+__all__ = ["EXTRAS", "experiments", "files", "main", "run", "serve", "solve"]

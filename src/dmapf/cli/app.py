@@ -8,6 +8,7 @@ a traceback.
 from __future__ import annotations
 
 import logging
+import os
 import sys
 from collections.abc import Callable, Sequence
 from functools import wraps
@@ -157,3 +158,27 @@ def configure_logging(verbosity: int) -> None:
 def main(verbose: int) -> None:
     """dmapf: Dynamic MAPF with multi-shot ASP (clingo) and tunnels."""
     configure_logging(verbose)
+
+
+# Whether the command line runs as its own process (the `dmapf` script, `python -m dmapf`), not
+# called in another program's (a test's CliRunner): only then may a command end the process at
+# once when its answer is out (:func:`end_process`).
+_OWN_PROCESS = False
+
+
+def run() -> None:
+    """The ``dmapf`` script and ``python -m dmapf``: the group, as its own process."""
+    global _OWN_PROCESS
+    _OWN_PROCESS = True
+    main(prog_name="dmapf")
+
+
+def end_process(code: int) -> None:
+    """End the process with ``code`` now that the command's answer is printed and its files are
+    written, without freeing what it built, when it runs as its own process (else return).
+    Freeing a large ground program takes clingo seconds (2.0 s after a 2 GB grounding on
+    room-32-32-4 with 200 agents), which would pass a ``--timeout`` the answer kept."""
+    if _OWN_PROCESS:
+        sys.stdout.flush()
+        sys.stderr.flush()
+        os._exit(code)

@@ -11,7 +11,7 @@ from typing import TYPE_CHECKING, Any, TypeVar
 
 import click
 
-from dmapf.cli.app import EXIT_NEGATIVE, EXIT_OK, FILE, friendly, main, refuse_overwrite
+from dmapf.cli.app import EXIT_NEGATIVE, EXIT_OK, FILE, end_process, friendly, main, refuse_overwrite
 from dmapf.cli.watchdog import Watchdog
 from dmapf.errors import BadInput
 from dmapf.limits import MIB, default_memory_limit_mib, time_left
@@ -214,6 +214,7 @@ def solve_command(
     code = _answer(runner[0].result(), instance, output, stats_path, trace_dir)
     if watchdog.abandoned:  # a thread is still inside clingo: end without waiting for it
         watchdog.exit(code)
+    end_process(code)  # the answer is out: not a wait for clingo to free its ground programs
     if code != EXIT_OK:
         sys.exit(code)
 

@@ -99,9 +99,9 @@ busy(T) :- busy(T+1), late(B), T > B.
 % (asp/fast/program.py, step_copy; tests/test_fast_program.py checks the list against this
 % program): under shared names, grounding an attempt would scan the atoms of every earlier
 % attempt of the run. The names say which stage and attempt an atom belongs to, so these
-% predicates have no s and a arguments (they were a third of the grounding time of a large
-% window: every atom and every index key is shorter). The copy shows its at_a(A,N,T) atoms as
-% at(s,a,A,N,T).
+% predicates have no s and a arguments: every atom and every index key is shorter, and large
+% windows ground faster (docs/benchmarks.md, "Grounding a window faster"). The copy shows its
+% at_a(A,N,T) atoms as at(s,a,A,N,T).
 #program step(s,a,h).
 #external query(s,a).
 
