@@ -36,6 +36,8 @@ CASES: list[tuple[str, tuple[str, ...], tuple[str, ...], str]] = [
     ("exp2 room-i2-input1 TC_W0", ("tplp", "exp2/room-i2-input1.yaml"), TC_W0, "120"),
     ("room-32-32-4, 140 agents", ("movingai", "room-32-32-4", "140"), ("--method", "replan"), "60"),
     ("random-32-32-10, 264 agents", ("movingai", "random-32-32-10", "264"), ("--method", "replan"), "60"),
+    ("room-32-32-4, 200 agents", ("movingai", "room-32-32-4", "200"), ("--method", "replan"), "60"),
+    ("maze-32-32-2, 140 agents", ("movingai", "maze-32-32-2", "140"), ("--method", "replan"), "60"),
 ]
 LINE = re.compile(
     r"stage (\d+), attempt (\d+) at horizon (\d+)(?: grounded)?: (\d+) units, (?:grounding )?([\d.]+) s"
