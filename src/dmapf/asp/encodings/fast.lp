@@ -11,14 +11,14 @@
 %    horizon h (attempt a), guarded by the external query(s,a): the driver raises h from the
 %    stage's lower bound and releases query(s,a) before the next attempt, which switches that
 %    copy off for good;
-%  * an attempt also bounds each agent's delay D (delay/4 facts of the attempt, given with it):
+%  * an attempt also bounds each agent's delay D (delay/2 facts of the attempt, given with it):
 %    cells with dstart + dgoal <= dist + D only, at times by which the agent can still reach its
 %    goal by K + dist + D (dist = its shortest distance to its goal), after which it waits there.
 %    A plan found so is a plan; the driver grounds the horizon's full window (a D that cuts
 %    nothing) before it concludes that horizon h has no plan, and returns the plan of the least
 %    horizon that has one. A quick prioritized plan (search/prioritized.py) gives the first
 %    horizon to try and its window: each agent only on the nodes of its prioritized path, within
-%    a step of that plan's visits (span/6 facts), so that the first window already holds a plan.
+%    a step of that plan's visits (span/4 facts), so that the first window already holds a plan.
 %    (Each window is grounded afresh: sharing time layers across horizons makes the grounder
 %    re-ground the conflict aggregates over ever-growing domains. But a window of a higher
 %    horizon can decide a lower one through a rung, the part ladder(s,a,l) below.)
@@ -46,9 +46,9 @@ vx(p(s,A,I),V) :- pathnode(s,A,I,V).
 link(s,p(s,A,I),p(s,A,I)) :- pathnode(s,A,I,_).
 link(s,p(s,A,I),p(s,A,I+1)) :- pathnode(s,A,I,_), pathnode(s,A,I+1,_).
 % the edge {U,V} (U < V) of each link between two vertices, indexed by its target node N (the
-% grounder looks relations up by their first arguments): the swapping constraint's relation sw/8
+% grounder looks relations up by their first arguments): the swapping constraint's relation sw/6
 % is then one lookup per move (with vx/2 and the comparison in its own body, each attempt made
-% that join twice over its cells: a third of its grounding)
+% that join twice over its cells, once per orientation)
 edgein(s,N,M,U,V) :- link(s,M,N), vx(M,U), vx(N,V), U < V.
 edgein(s,N,M,V,U) :- link(s,M,N), vx(M,U), vx(N,V), V < U.
 
@@ -111,10 +111,10 @@ busy(T) :- busy(T+1), late(B), T > B.
 end(A,K+L+D) :- delay(A,D), dist(s,A,L), stagetime(s,K), K+L+D < h.
 end(A,h) :- delay(A,D), dist(s,A,L), stagetime(s,K), K+L+D >= h.
 cell(A,N,T) :- dd(s,A,N,S,G), dist(s,A,L), delay(A,D), S+G <= L+D,
-                   end(A,E), stagetime(s,K), T = K+S..E-G, not narrowed(A), not spanned(A).
-% a narrowed attempt keeps an old agent near its previous path (keep/4 facts of the attempt)
+               end(A,E), stagetime(s,K), T = K+S..E-G, not narrowed(A), not spanned(A).
+% a narrowed attempt keeps an old agent near its previous path (keep/2 facts of the attempt)
 cell(A,N,T) :- narrowed(A), keep(A,N), dd(s,A,N,S,G), dist(s,A,L),
-                   delay(A,D), S+G <= L+D, end(A,E), stagetime(s,K), T = K+S..E-G.
+               delay(A,D), S+G <= L+D, end(A,E), stagetime(s,K), T = K+S..E-G.
 % the attempt at the prioritized plan's horizon keeps each agent near that plan's schedule:
 % span(A,N,T0,T1), node N from T0 to T1 (its visits, widened by a slack)
 spanned(A) :- span(A,_,_,_).
@@ -133,13 +133,13 @@ at(A,N,T) :- go(A,_,N,T).
 % no obstacles: cells are never created on blocked vertices (they have no dd facts).
 % Tunnels (tg and tc alike): an old agent's cells are only inside its tunnel (its dd facts).
 
-% vertex conflicts: at most one agent on a vertex at a time (oc/6: the cells on each vertex)
+% vertex conflicts: at most one agent on a vertex at a time (oc/4: the cells on each vertex)
 oc(V,T,A,N) :- cell(A,N,T), vx(N,V).
 vt(V,T) :- oc(V,T,_,_).
 :- vt(V,T), #count { A : oc(V,T,A,N), at(A,N,T) } >= 2.
 
 % swapping conflicts: at most one traversal of an edge {U,V} (U < V) between T-1 and T;
-% sw/8 names the edge of each possible move of each agent, so the constraint reads it directly
+% sw/6 names the edge of each possible move of each agent, so the constraint reads it directly
 sw(A,M,N,T,U,V) :- cell(A,N,T), edgein(s,N,M,U,V), cell(A,M,T-1).
 ev(U,V,T) :- sw(_,_,_,T,U,V).
 :- ev(U,V,T), #count { A,M,N : sw(A,M,N,T,U,V), go(A,M,N,T) } >= 2.
