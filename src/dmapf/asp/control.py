@@ -74,6 +74,13 @@ def remaining(deadline: float | None) -> float | None:
     return None if deadline is None else max(0.0, deadline - time.monotonic())
 
 
+def within(deadline: float | None, seconds: float) -> float:
+    """The earlier of ``deadline`` (None: none) and ``seconds`` from now, as a
+    ``time.monotonic()`` value: the deadline of a step that has a time of its own."""
+    own = time.monotonic() + seconds
+    return own if deadline is None else min(deadline, own)
+
+
 def expired(deadline: float | None) -> bool:
     return deadline is not None and time.monotonic() >= deadline
 

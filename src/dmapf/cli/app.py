@@ -173,12 +173,18 @@ def run() -> None:
     main(prog_name="dmapf")
 
 
+def exit_now(code: int) -> NoReturn:
+    """End the process with ``code`` at once, its output flushed: no interpreter teardown, no
+    wait for the threads (one may be inside clingo) or for clingo to free what it built."""
+    sys.stdout.flush()
+    sys.stderr.flush()
+    os._exit(code)
+
+
 def end_process(code: int) -> None:
     """End the process with ``code`` now that the command's answer is printed and its files are
-    written, without freeing what it built, when it runs as its own process (else return).
-    Freeing a large ground program takes clingo seconds (2.0 s after a 2 GB grounding on
-    room-32-32-4 with 200 agents), which would pass a ``--timeout`` the answer kept."""
+    written (:func:`exit_now`), when it runs as its own process (else return). Freeing a large
+    ground program takes clingo seconds (2.0 s after a 2 GB grounding on room-32-32-4 with 200
+    agents), which would pass a ``--timeout`` the answer kept."""
     if _OWN_PROCESS:
-        sys.stdout.flush()
-        sys.stderr.flush()
-        os._exit(code)
+        exit_now(code)

@@ -19,7 +19,6 @@ command's thread watches it (clingo releases Python's lock while it grounds and 
 
 from __future__ import annotations
 
-import os
 import queue
 import sys
 import threading
@@ -27,6 +26,7 @@ import time
 from collections.abc import Callable
 from typing import Protocol
 
+from dmapf.cli.app import exit_now
 from dmapf.limits import MIB, resident_memory
 
 # Seconds after a limit at which the watchdog answers if the run has not: the run's own
@@ -125,9 +125,7 @@ class Watchdog:
     def exit(self, code: int) -> None:
         """End the process now, whatever the run's threads are doing (inside clingo, they would
         hold up an orderly exit until their call returns)."""
-        sys.stdout.flush()
-        sys.stderr.flush()
-        os._exit(code)
+        exit_now(code)
 
     def _reason(self) -> str | None:
         """Why the watchdog must answer for the whole run now, or None."""

@@ -442,8 +442,7 @@ def fewest_changes(
     kept plan when that is better than both. ``unbounded``: the method bounds no old agent's
     path (Replan-All), and the window of the kept paths gets its own time (KEPT_PATHS_MAX_S)."""
     limit = deadline  # the run's own
-    budget = time.monotonic() + max(BUDGET_FLOOR, BUDGET_FACTOR * spent)
-    deadline = budget if deadline is None else min(deadline, budget)
+    deadline = ctlx.within(deadline, max(BUDGET_FLOOR, BUDGET_FACTOR * spent))
     h = min(optimal + slack, cap)
     full = full_delay(stage, h)  # a delay bound this large cuts nothing
     stay, following = settings.at_goal is AtGoal.STAY, settings.following_conflicts
@@ -482,8 +481,7 @@ def fewest_changes(
         until = [deadline]  # the deadline the solve had
 
         def solve_until(grounded: float) -> float | None:
-            own = time.monotonic() + KEPT_PATHS_SOLVE_FACTOR * grounded
-            own = own if limit is None else min(limit, own)
+            own = ctlx.within(limit, KEPT_PATHS_SOLVE_FACTOR * grounded)
             until[0] = own if deadline is None else max(deadline, own)
             return until[0]
 
