@@ -104,19 +104,3 @@ def test_when_the_quick_planners_find_no_such_plan_clingo_looks_on_the_full_wind
     assert validate(inst, result.plan).ok
     assert _on(result.stage_plans[0], (1, 2), 0) == set()
     assert result.stages[0].solve_calls == 2  # the search's attempt, then the one without entries
-
-
-def test_the_clingo_attempt_for_entries_is_stopped_at_its_own_limit(monkeypatch: pytest.MonkeyPatch) -> None:
-    """A preference is not worth a long search: with no time for its solve, the attempt gives up
-    and the stage keeps its first plan, on the entry (with time, the attempt avoids it)."""
-    from dmapf.asp.fast import entries
-
-    monkeypatch.setattr(entries, "keep_entries_free", lambda *args, **kwargs: None)
-    inst = Instance(GRID, AGENTS, entries=frozenset({(1, 2)}))
-    for seconds, on_entry in ((entries.ENTRIES_SOLVE_S, set()), (0.0, {1})):
-        monkeypatch.setattr(entries, "ENTRIES_SOLVE_S", seconds)
-        session = OnlineRun(inst)
-        record = session.start()
-        assert record.status is Status.OK and record.optimal
-        assert session.plan is not None and validate(inst, session.plan).ok
-        assert _on(session.plan, (1, 2), 0) == on_entry

@@ -27,8 +27,6 @@ from dmapf.model import AgentId, Grid, Plan, Settings, Vertex
 # The clingo attempt is made only when its grounding would take at most this many seconds (by
 # the calibration of asp/limits.py): a preference is not worth a long grounding.
 ENTRIES_MAX_S = 1.0
-# ... and its solve is stopped after this many seconds (the first plan stays then).
-ENTRIES_SOLVE_S = 0.5
 # The quick planners' work for it: a quarter of what the stage's own quick plan may use.
 QUICK_SHARE = 4
 

@@ -596,9 +596,9 @@ class FastSession:
         kept_off: frozenset[AgentId],
     ) -> Plan | None:
         """A plan of horizon ``h`` with no agent on another's entry after the stage's time, from
-        one attempt on the full window; None when there is none, when its grounding would
-        overrun the budget or take longer than ENTRIES_MAX_S, or when its solve finds none in
-        ENTRIES_SOLVE_S: a preference is not worth a long grounding or a long search."""
+        one attempt on the full window; None when there is none, or when its grounding would
+        overrun the budget or take longer than ENTRIES_MAX_S: a preference is not worth a long
+        grounding."""
         doors = self.instance.entries
         window = policy.full_window(stage, h)
         units = facts.window_size(stage, window, h)
@@ -612,11 +612,7 @@ class FastSession:
             self.control.add(name, ["s", "a"], entries.forbid_program(n))
             return [(name, [clingo.Number(stage.index), clingo.Number(n)])]
 
-        def solve_until(_grounded: float) -> float | None:  # a preference's solve is bounded too
-            cap = time.monotonic() + entries.ENTRIES_SOLVE_S
-            return cap if deadline is None else min(deadline, cap)
-
-        status, symbols = self._attempt_at(h, window, units, deadline, stats, forbid, solve_until)
+        status, symbols = self._attempt_at(h, window, units, deadline, stats, forbid)
         if status is not Status.OK:
             return None
         return merge(prefix, decode(stage, self.grid.width, symbols), stage.time)
