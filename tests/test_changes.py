@@ -429,7 +429,7 @@ def test_the_search_window_is_reused_and_the_kept_paths_window_proves(
     monkeypatch.setattr(changes, "kept_plan", lambda *args: [])
     # the search's windows are full ones (no prioritized hint, no narrower first window), so
     # that the window of its plan is there to reuse; then without the reuse
-    monkeypatch.setattr(policy, "prioritized_hint", lambda *args: None)
+    monkeypatch.setattr(policy, "prioritized_hint", lambda *_, **__: None)
     monkeypatch.setattr(policy, "first_delay", lambda *args: 10**6)
     for without_reuse in (False, True):
         if without_reuse:

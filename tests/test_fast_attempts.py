@@ -133,7 +133,7 @@ def test_a_stage_decides_the_same_horizon_without_the_skipped_windows(
     agents = (Agent(1, (0, 0), (2, 2)), Agent(2, (2, 0), (0, 2)), Agent(3, (4, 0), (4, 1)))
     inst = Instance(Grid(5, 3, blocked), agents)
     check_instance(inst)
-    monkeypatch.setattr(policy, "prioritized_hint", lambda *args: None)
+    monkeypatch.setattr(policy, "prioritized_hint", lambda *_, **__: None)
     monkeypatch.setattr(FastSession, "_on_subsets", lambda *_: (None, None))  # they would decide
     counts, makespans = [], []
     for share in (1.0, 0.0):

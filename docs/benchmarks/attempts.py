@@ -86,9 +86,12 @@ def prioritized_hint(
     last_plan: Plan | None,
     limits: policy.QuickLimits,
     raise_bound: Callable[[int], tuple[int, dict[AgentId, list[Node]] | None]] | None = None,
+    displacing: bool = True,
 ) -> policy.Hint | None:
     started = time.perf_counter()
-    out = _prioritized_hint(grid, settings, k, agents, lb, limit, first, last_plan, limits, raise_bound)
+    out = _prioritized_hint(
+        grid, settings, k, agents, lb, limit, first, last_plan, limits, raise_bound, displacing
+    )
     horizon = None if out is None else out.horizon
     print(f"  time {k}: lower bound {lb}, prioritized plan {horizon} ({time.perf_counter() - started:.2f} s)")
     return out

@@ -8,7 +8,8 @@ Usage (from the repository root):
 
 ``hints``: for stage 0 (MAPF) of each instance, the lower bound (largest distance), the
 bottleneck bound (:mod:`dmapf.search.bounds`: agents queueing at a cut vertex) and the
-horizon of each quick planner's plan (``prioritized``: cooperative A*; ``lacam``: PIBT with
+horizon of each quick planner's plan (``prioritized``: cooperative A*; ``displace``: planned
+agents stepping aside for those that find no way; ``lacam``: PIBT with
 LaCAM's configuration search, ``lacam-latest`` with its other order of priority; the fast
 backend's hint is the earliest of them), with its seconds, all run on every instance, under the
 hint's limit; no clingo. Each plan is validated.
@@ -17,13 +18,13 @@ hint's limit; no clingo. Each plan is validated.
 usual, and each later stage's clingo search is skipped (the stage executes the quick plan, so
 only the first event's stage is exactly the real one: experiment 2 has one event). One line per
 such stage, each planner's horizon and seconds; then per map (the file name's first word) how
-often cooperative A* reaches the lower bound, how often PIBT/LaCAM, which runs when it does
-not, reaches the bound or finds an earlier plan, and the seconds each spent.
+often cooperative A* reaches the lower bound, how often the displacing planner and PIBT/LaCAM,
+which run when it does not, reach the bound or find an earlier plan, and the seconds each spent.
 
 ``stages``: the whole online run with the fast encoding (``tc`` is TC_W0), one line per stage:
-its lower bound, the hint's horizon and each planner's (``-``: not run, as PIBT/LaCAM is not
+its lower bound, the hint's horizon and each planner's (``-``: not run, as the others are not
 when cooperative A* reaches the bound), the horizons it decided and the groundings (attempts)
-it needed, its makespan and seconds. It wraps ``prioritized_hint``, the two planners and one
+it needed, its makespan and seconds. It wraps ``prioritized_hint``, the three planners and one
 session method to count them, and changes nothing else. Bound each run from outside
 (``timeout 120 ...``).
 """
@@ -45,7 +46,7 @@ from dmapf.io import load_instance
 from dmapf.methods.spec import MethodName, MethodSpec, TunnelImpl
 from dmapf.model import AtGoal, Plan, Traversal
 from dmapf.online import OnlineRun
-from dmapf.search import bounds, lacam, prioritized
+from dmapf.search import bounds, displace, lacam, prioritized
 from dmapf.validate import validate
 
 METHODS = {
@@ -78,6 +79,7 @@ def hints(path: str) -> None:
     out = [f"{path}: {len(agents)} agents, lower bound {lb}, bottleneck bound {cut} ({cut_s:.2f} s)"]
     planners: dict[str, Callable[..., dict[int, list[prioritized.Node]] | None]] = {
         "prioritized": prioritized.plan,
+        "displace": displace.plan,
         "lacam": lacam.plan,
         "lacam-latest": functools.partial(lacam.plan, latest=True),
     }
@@ -107,8 +109,8 @@ def stages(kind: str, path: str) -> None:
             lb=args[4], hint=None if out is None else out.horizon, hint_s=time.perf_counter() - started
         )
         counts.update(groundings=0, horizons=set())
-        counts.update(shown=f"prioritized {counts['prioritized']}, lacam {counts['lacam']}")
-        counts.update(prioritized=None, lacam="-")
+        shown = ", ".join(f"{name} {counts[name]}" for name in ("prioritized", "displace", "lacam"))
+        counts.update(shown=shown, prioritized=None, displace="-", lacam="-")
         return out
 
     def attempt(self: fast.FastSession, h: int, *args: Any) -> Any:
@@ -131,9 +133,10 @@ def stages(kind: str, path: str) -> None:
 
         return run
 
-    counts.update(prioritized=None, lacam="-")
+    counts.update(prioritized=None, displace="-", lacam="-")
     policy.prioritized_hint = hint
     prioritized.plan = recorded("prioritized", prioritized.plan)
+    displace.plan = recorded("displace", displace.plan)
     lacam.plan = recorded("lacam", lacam.plan)
     fast.FastSession._attempt_at = attempt  # type: ignore[method-assign,assignment]
     fast.FastSession._on_ladder = ladder  # type: ignore[method-assign,assignment]
@@ -165,9 +168,10 @@ def after(kind: str, paths: list[str]) -> None:
         raise_bound = args[9] if len(args) > 9 else None
         stage.update(lb=args[4], calls=[])
 
-        def raised(bound: int) -> int:
-            stage["lb"] = raise_bound(bound) if raise_bound is not None else bound
-            return int(stage["lb"])
+        def raised(bound: int) -> tuple[int, Any]:
+            out = raise_bound(bound) if raise_bound is not None else (bound, None)
+            stage["lb"] = out[0]
+            return out
 
         call: Any = hint_of
         return call(*args[:9], raised if raise_bound is not None else None, **kwargs)
@@ -192,6 +196,7 @@ def after(kind: str, paths: list[str]) -> None:
 
     policy.prioritized_hint = hint
     prioritized.plan = timed("prioritized", prioritized.plan)
+    displace.plan = timed("displace", displace.plan)
     lacam.plan = timed("lacam", lacam.plan)
     fast.FastSession._search = skipped  # type: ignore[method-assign,assignment]
     tally: dict[str, dict[str, float]] = {}
@@ -204,18 +209,23 @@ def after(kind: str, paths: list[str]) -> None:
         shown = ", ".join(f"{name} {end} ({took:.2f} s)" for name, took, end in calls)
         print(f"{path}: lower bound {lb}: {shown}", flush=True)
         t = tally.setdefault(Path(path).name.split("-")[0], {})
-        for key, value in (
+        counted: list[tuple[str, float]] = [
             ("stages", 1),
             ("A* at the bound", a_end is not None and a_end <= lb),
             ("A* seconds", a_s),
-            ("LaCAM runs", bool(rest)),
-            ("LaCAM at the bound", any(e is not None and e <= lb for _, _, e in rest)),
-            (
-                "LaCAM earlier than A*",
-                any(e is not None and (a_end is None or e < a_end) for _, _, e in rest),
-            ),
-            ("LaCAM seconds", sum(took for _, took, _ in rest)),
-        ):
+        ]
+        for name, label in (("displace", "displacing"), ("lacam", "LaCAM")):
+            ran = [(took, end) for n, took, end in rest if n == name]
+            counted += [
+                (f"{label} runs", bool(ran)),
+                (f"{label} at the bound", any(e is not None and e <= lb for _, e in ran)),
+                (
+                    f"{label} earlier than A*",
+                    any(e is not None and (a_end is None or e < a_end) for _, e in ran),
+                ),
+                (f"{label} seconds", sum(took for took, _ in ran)),
+            ]
+        for key, value in counted:
             t[key] = t.get(key, 0) + value
 
     for path in paths:

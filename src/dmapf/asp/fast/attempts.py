@@ -19,7 +19,7 @@ from dmapf.asp import limits as calibration
 from dmapf.asp.fast.graphs import OUT, Stage, StageAgent, vertex_id
 from dmapf.methods.tunnels import tunnel_vertices
 from dmapf.model import AgentId, AtGoal, Grid, Objective, Plan, Settings, Vertex
-from dmapf.search import lacam, prioritized
+from dmapf.search import displace, lacam, prioritized
 from dmapf.search.prioritized import Node
 
 log = logging.getLogger(__name__)
@@ -265,6 +265,7 @@ def prioritized_hint(
     last_plan: Plan | None,
     limits: QuickLimits,
     raise_bound: Callable[[int], tuple[int, dict[AgentId, list[Node]] | None]] | None = None,
+    displacing: bool = True,
 ) -> Hint | None:
     """A quick plan's horizon (at most ``limit``), per-agent delays and spans, or None (none
     found within ``limits``, see :func:`planning_limits`).
@@ -272,13 +273,17 @@ def prioritized_hint(
     The prioritized plan (cooperative A*) first; when it has spent FIRST_EXPANSIONS without
     reaching the lower bound ``lb`` (or ended without), ``raise_bound`` raises the bound past the
     horizons that subsets of the agents rule out, and may give the plan at the raised bound
-    (asp/fast/subsets.py), which ends the quick planning. While the best plan misses the bound,
-    PIBT with LaCAM's search (:mod:`dmapf.search.lacam`) looks for one that ends earlier,
-    and, if it found one, with its other order of priority too (where the first order found
-    nothing in its budget, the second mostly finds nothing in its own either; of the stages
-    measured only g2-instance3's join had a plan from it, and grounds its window instead); the plan with the
-    earliest last arrival is the hint: the lower the hint, the fewer horizons the driver must
-    decide on full windows. Only for the makespan objective: the other costs need every plan
+    (asp/fast/subsets.py), which ends the quick planning. While the plan misses the bound (or
+    there is none), after a change and if ``displacing``, planned agents step aside for those
+    that find no way (:mod:`dmapf.search.displace`: the joins of agents kept to their old paths,
+    where cooperative A* mostly finds nothing); its plan, which ends earlier, replaces A*'s.
+    While the best plan still misses the bound, PIBT with LaCAM's search
+    (:mod:`dmapf.search.lacam`) looks for one that ends earlier, and, if it found one, with its
+    other order of priority too (where the first order found nothing in its budget, the second
+    mostly finds nothing in its own either; of the stages measured only g2-instance3's join had
+    a plan from it, and grounds its window instead); the plan with the earliest last arrival is
+    the hint: the lower the hint, the fewer horizons the driver must decide on full windows.
+    Only for the makespan objective: the other costs need every plan
     of a horizon."""
     if settings.objective is not Objective.MAKESPAN:
         return None
@@ -299,6 +304,14 @@ def prioritized_hint(
         return None if decided is not None else lb
 
     pause = raise_bound is not None and limits.expansions > FIRST_EXPANSIONS
+    found: list[str] = []  # each planner's last arrival and seconds, for the log
+
+    def ends(name: str, out: dict[int, list[Node]] | None, since: float) -> int | None:
+        end = None if out is None else max(k + len(p) - 1 for p in out.values())
+        found.append(f"{name} {end} in {time.perf_counter() - since:.2f} s")
+        return end
+
+    since = time.perf_counter()
     paths = prioritized.plan(
         walkers,
         k,
@@ -310,18 +323,35 @@ def prioritized_hint(
         deadline=limits.deadline,
         pause=(FIRST_EXPANSIONS, ask) if pause else None,
     )
-    horizon = None if paths is None else max(k + len(p) - 1 for p in paths.values())
-    found = [horizon]
+    horizon = ends("cooperative A*", paths, since)
     if raise_bound is not None and not asked and (horizon is None or horizon > lb):
         ask()  # A* ended before its pause: the subsets now
     if decided is not None:
         paths = decided
         horizon = max(k + len(p) - 1 for p in paths.values())
+    # after a change (old agents with their previous plans), agents that step aside for those
+    # that find no way; at stage 0 it does worse than PIBT/LaCAM on the large maps (room-32-32-4,
+    # 200 agents: 120 in 20 s, PIBT/LaCAM 95, lower bound 58)
+    after_change = any(w.preferred is not None for w in walkers)
+    if displacing and after_change and (horizon is None or horizon > lb):
+        since = time.perf_counter()
+        moved = displace.plan(
+            walkers,
+            k,
+            limit if horizon is None else horizon - 1,
+            stay=stay,
+            following=following,
+            target=lb,
+            budget=limits.expansions,
+            deadline=limits.deadline,
+        )
+        end = ends("displacing", moved, since)
+        if end is not None:
+            paths, horizon = moved, end
     for latest in (False, True):  # PIBT's two orders of priority, as long as the bound is missed
         if horizon is not None and horizon <= lb:
             break
-        if latest and found[-1] is None:
-            break  # the first order found nothing in its budget
+        since = time.perf_counter()
         # bounded by the same limit, not by the best horizon so far: its search finds a plan
         # first and then shorter ones, and under a tight bound it rarely finds the first
         other = lacam.plan(
@@ -335,17 +365,17 @@ def prioritized_hint(
             latest=latest,
             deadline=limits.deadline,
         )
-        end = None if other is None else max(k + len(p) - 1 for p in other.values())
-        found.append(end)
+        end = ends("LaCAM, latest first" if latest else "LaCAM", other, since)
         if end is not None and (horizon is None or end < horizon):
             paths, horizon = other, end
+        if end is None:
+            break  # the first order found nothing in its budget: the second mostly finds nothing either
     log.debug(
-        "quick plans at %d (lower bound %d, limit %d): prioritized, LaCAM, LaCAM latest end at %s, "
-        "%.3f s (budgets %d expansions, %d moves)",
+        "quick plans at %d (lower bound %d, limit %d): %s; %.3f s in all (budgets %d expansions, %d moves)",
         k,
         lb,
         limit,
-        found,
+        ", ".join(found),
         time.perf_counter() - started,
         limits.expansions,
         limits.moves,

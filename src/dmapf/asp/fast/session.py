@@ -216,8 +216,9 @@ class FastSession:
         if hint is None and limit < cap and not ctlx.expired(deadline):
             # none within the hint's reach: a plan up to the cap is still an answer at a limit,
             # and an upper bound for the search (joins that must wait for the old agents)
+            # (without displacing again: where it found nothing it was stuck, not short of time)
             hint = policy.prioritized_hint(
-                self.grid, self.settings, k, agents, lb, cap, first, self._last_plan, quick
+                self.grid, self.settings, k, agents, lb, cap, first, self._last_plan, quick, displacing=False
             )
         anytime.bound(lb)
         plans: dict[int, Plan] = {}
