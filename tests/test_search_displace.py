@@ -13,16 +13,14 @@ from hypothesis import strategies as st
 from dmapf.asp.fast import FastSession
 from dmapf.asp.fast.attempts import walker
 from dmapf.asp.fast.graphs import Graphs, lower_bound, vertex_id
-from dmapf.errors import BadInput
 from dmapf.methods.spec import MethodName, MethodSpec, TunnelImpl
 from dmapf.model import Agent, AtGoal, Instance, Objective, Vertex
-from dmapf.online import OnlineRun
 from dmapf.search import displace, lacam, prioritized
 from dmapf.search.prioritized import Node
 from dmapf.status import Status
 from dmapf.validate import validate
 from test_properties import METHODS, instances
-from walkers import grid_of, plan_of, stage_agents
+from walkers import grid_of, plan_of, run_every_method, shortest_path, stage_agents
 
 # a corridor of five cells with a bay under its middle
 CORRIDOR = [".....", "@@.@@"]
@@ -60,24 +58,6 @@ def test_no_agent_arrives_after_the_limit() -> None:
     assert plan.horizon == 4 and validate(inst, plan).ok
 
 
-def _shortest(inst: Instance, a: Agent) -> frozenset[Vertex]:
-    grid = inst.grid
-    seen: dict[Vertex, Vertex | None] = {a.start: None}
-    todo = [a.start]
-    while todo:
-        u = todo.pop(0)
-        for v in grid.neighbours(u):
-            if v not in seen and v not in grid.obstacles:
-                seen[v] = u
-                todo.append(v)
-    path: set[Vertex] = set()
-    at: Vertex | None = a.goal
-    while at is not None:
-        path.add(at)
-        at = seen[at]
-    return frozenset(path)
-
-
 @settings(
     max_examples=80,
     deadline=None,
@@ -96,7 +76,7 @@ def test_its_plans_are_valid(inst: Instance, confine: bool, data: st.DataObject)
         cells = sorted(inst.grid.cells())
         for a in inst.agents:
             extra = data.draw(st.lists(st.sampled_from(cells), max_size=6))
-            tunnels[a.id] = _shortest(inst, a) | frozenset(extra) - inst.grid.obstacles
+            tunnels[a.id] = frozenset(shortest_path(inst.grid, a)) | frozenset(extra) - inst.grid.obstacles
     method = MethodSpec(MethodName.TUNNELS, TunnelImpl.TC, 0) if tunnels else MethodSpec()
     graphs = Graphs(inst.grid, method)
     agents = [
@@ -118,19 +98,6 @@ def test_its_plans_are_valid(inst: Instance, confine: bool, data: st.DataObject)
         assert not tunnels or set(r.path) <= tunnels[r.agent]
     again = displace.plan([walker(sa) for sa in agents], 0, limit, stay=stay, following=following)
     assert again == paths
-
-
-def _run(inst: Instance, method: MethodSpec) -> tuple[OnlineRun, Status]:
-    online = OnlineRun(inst, method=method, timeout=10, max_horizon=24)
-    online.start()
-    try:
-        for n, event in enumerate(inst.events):
-            if online.status is not Status.OK:
-                break
-            online.observe(event, n)
-    except BadInput:
-        assume(False)
-    return online, online.status
 
 
 @settings(
@@ -160,13 +127,7 @@ def test_every_stage_can_start_from_its_plan(inst: Instance) -> None:
         mp.setattr(lacam, "plan", lambda *args, **kwargs: None)
         mp.setattr(FastSession, "_on_subsets", lambda *_: (None, None))
         mp.setattr(displace, "plan", counted)
-        for method in METHODS:
-            online, status = _run(inst, method)
-            assert isinstance(online.session, FastSession) and online.session.hint_misses == 0
-            result = online.result()
-            if status is Status.OK:
-                assert result.plan is not None
-                assert validate(inst, result.plan).ok, method.label()
+        for online in run_every_method(inst, METHODS):
             if inst.settings.objective is Objective.MAKESPAN:
-                changes += sum(1 for r in online.stages[1:] if r.agents and r.status == Status.OK)
+                changes += sum(1 for r in online.stages[1:] if r.agents and r.status is Status.OK)
     assert calls > 0 or changes == 0  # it planned every such stage

@@ -3,14 +3,12 @@
 Stage 0 (MAPF) plans are turned into a dmapf Plan and validated directly, on generated grids with
 every at-goal rule, following conflicts or not, and agents confined to tunnels. After a change
 (agents waiting outside, Revise-and-Augment's path lines, tunnels), the planner is checked through
-the fast session with the prioritized planner switched off, so that every stage's first window
-is this planner's plan: that window must hold a plan (``hint_misses`` stays 0) and the run's plan
-must be valid.
+the fast session with cooperative A* and the displacing planner switched off, so that every
+stage's first window is this planner's plan: that window must hold a plan (``hint_misses`` stays
+0) and the run's plan must be valid.
 """
 
 from __future__ import annotations
-
-from collections import deque
 
 import pytest
 from hypothesis import HealthCheck, assume, given, settings
@@ -19,15 +17,13 @@ from hypothesis import strategies as st
 from dmapf.asp.fast import FastSession
 from dmapf.asp.fast.attempts import walker
 from dmapf.asp.fast.graphs import Graphs, StageAgent, lower_bound
-from dmapf.errors import BadInput
 from dmapf.methods.spec import MethodName, MethodSpec, TunnelImpl
 from dmapf.model import Agent, AtGoal, Grid, Instance, Plan, Settings, Traversal, Vertex
-from dmapf.online import OnlineRun
-from dmapf.search import lacam, prioritized
+from dmapf.search import displace, lacam, prioritized
 from dmapf.search.prioritized import Node
-from dmapf.status import Status
 from dmapf.validate import validate
 from test_properties import METHODS, instances
+from walkers import run_every_method, shortest_path
 
 
 def _grid(rows: list[str]) -> Grid:
@@ -77,23 +73,6 @@ def test_agents_step_aside_in_a_corridor_with_one_bay() -> None:
     assert _plan(inst, agents, 3) is None  # no plan arrives by time 3
 
 
-def _shortest(grid: Grid, a: Agent) -> list[Vertex]:
-    parent: dict[Vertex, Vertex | None] = {a.start: None}
-    todo = deque([a.start])
-    while todo:
-        u = todo.popleft()
-        for v in grid.neighbours(u):
-            if v not in parent and v not in grid.obstacles:
-                parent[v] = u
-                todo.append(v)
-    path: list[Vertex] = []
-    at: Vertex | None = a.goal
-    while at is not None:
-        path.append(at)
-        at = parent[at]
-    return path[::-1]
-
-
 @settings(
     max_examples=80,
     deadline=None,
@@ -111,7 +90,7 @@ def test_stage_zero_plans_are_valid(inst: Instance, confine: bool, latest: bool,
         cells = sorted(inst.grid.cells())
         for a in inst.agents:
             extra = data.draw(st.lists(st.sampled_from(cells), max_size=6))
-            tunnels[a.id] = frozenset(_shortest(inst.grid, a)) | frozenset(extra) - inst.grid.obstacles
+            tunnels[a.id] = frozenset(shortest_path(inst.grid, a)) | frozenset(extra) - inst.grid.obstacles
     agents = _walkers(inst, tunnels)
     lb, why = lower_bound(0, agents)
     assume(why is None)
@@ -137,19 +116,6 @@ def test_one_waits_at_a_junction() -> None:
     assert plan.horizon == 3
 
 
-def _run(inst: Instance, method: MethodSpec) -> tuple[OnlineRun, Status]:
-    online = OnlineRun(inst, method=method, timeout=10, max_horizon=24)
-    online.start()
-    try:
-        for n, event in enumerate(inst.events):
-            if online.status is not Status.OK:
-                break
-            online.observe(event, n)
-    except BadInput:
-        assume(False)
-    return online, online.status
-
-
 @settings(
     max_examples=40,
     deadline=None,
@@ -159,8 +125,9 @@ def _run(inst: Instance, method: MethodSpec) -> tuple[OnlineRun, Status]:
 )
 @given(instances())
 def test_every_stage_can_start_from_its_plan(inst: Instance) -> None:
-    """With cooperative A* and the subsets switched off, every stage's first window is this
-    planner's plan (at its horizon): it always holds a plan, and every run ends with a valid plan."""
+    """With cooperative A*, the displacing planner and the subsets switched off, every stage's
+    first window is this planner's plan (at its horizon): it always holds a plan, and every run
+    ends with a valid plan."""
     used = 0
     plan_of = lacam.plan
 
@@ -172,13 +139,8 @@ def test_every_stage_can_start_from_its_plan(inst: Instance) -> None:
 
     with pytest.MonkeyPatch.context() as mp:
         mp.setattr(prioritized, "plan", lambda *args, **kwargs: None)
+        mp.setattr(displace, "plan", lambda *args, **kwargs: None)
         mp.setattr(FastSession, "_on_subsets", lambda *_: (None, None))  # no plan from subsets either
         mp.setattr(lacam, "plan", counted)
-        for method in METHODS:
-            online, status = _run(inst, method)
-            assert isinstance(online.session, FastSession) and online.session.hint_misses == 0
-            result = online.result()
-            if status is Status.OK:
-                assert result.plan is not None
-                assert validate(inst, result.plan).ok, method.label()
+        run_every_method(inst, METHODS)
     assert used > 0
