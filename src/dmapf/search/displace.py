@@ -2,10 +2,11 @@
 
 Cooperative A* (:mod:`dmapf.search.prioritized`) plans each agent around the ones before it, and
 an agent that finds no way around them is stuck. After a join with old agents kept to their
-paths (TC_W0, TG_W0), that is the rule rather than the exception: the old agents' goals wall off
-much of a crowded map once they are reached (on random-32-32-10 with 280 agents, 19 of the 28
-joining agents have no way to their goal that avoids every old agent's goal), so a joining agent
-must pass before an old one arrives, and that one must wait on its path to let it through.
+paths (TC_W0, TG_W0, R&A), that is the rule rather than the exception: the old agents' goals
+wall off much of a crowded map once they are reached (on random-32-32-10 with 280 agents, 19 of
+the 28 joining agents have no way to their goal that avoids every old agent's goal), so a
+joining agent must pass before an old one arrives, and that one must wait on its path to let it
+through.
 
 This planner lets it. It plans the agents one after the other as cooperative A* does; an agent
 that finds no path around the others is planned once more with the others' cells allowed at a
@@ -58,7 +59,6 @@ class _Table:
     hold: dict[Vertex, int] = field(default_factory=dict)  # held for good from this time on
     holder: dict[Vertex, int] = field(default_factory=dict)
     visits: dict[Vertex, dict[int, int]] = field(default_factory=dict)  # each visitor's last time
-    last: dict[Vertex, int] = field(default_factory=dict)  # the last time anyone is on a vertex
 
     def book(self, agent: int, verts: Sequence[Vertex | None], k: int) -> None:
         prev: Vertex | None = None
@@ -67,7 +67,6 @@ class _Table:
                 self.at[(v, t)] = agent
                 seen = self.visits.setdefault(v, {})
                 seen[agent] = t
-                self.last[v] = max(self.last.get(v, -1), t)
                 if prev is not None and prev != v:
                     self.moves[(prev, v, t)] = agent
             prev = v
@@ -83,7 +82,6 @@ class _Table:
                     del self.at[(v, t)]
                 seen = self.visits.get(v, {})
                 seen.pop(agent, None)
-                self.last[v] = max(seen.values(), default=-1)
                 if prev is not None and prev != v and self.moves.get((prev, v, t)) == agent:
                     del self.moves[(prev, v, t)]
             prev = v
