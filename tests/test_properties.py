@@ -12,14 +12,14 @@ from __future__ import annotations
 from hypothesis import HealthCheck, assume, given, settings
 from hypothesis import strategies as st
 
-from dmapf.asp.fast import FastSession
 from dmapf.errors import BadInput
 from dmapf.methods.spec import MethodName, MethodSpec, TunnelImpl
 from dmapf.methods.tunnels import tunnel_vertices
 from dmapf.model import Agent, AtGoal, AtStart, Event, Grid, Instance, Settings, Vertex, check_instance
-from dmapf.online import OnlineRun, RunResult
+from dmapf.online import RunResult
 from dmapf.status import Status
 from dmapf.validate import validate
+from walkers import run_online
 
 REPLAN = MethodSpec(MethodName.REPLAN)
 METHODS = [
@@ -114,20 +114,7 @@ def assert_inside_first_tunnels(result: RunResult) -> None:
 
 
 def _run(inst: Instance, method: MethodSpec) -> RunResult:
-    online = OnlineRun(inst, method=method, timeout=10, max_horizon=24)
-    online.start()
-    try:
-        for n, event in enumerate(inst.events):
-            if online.status is not Status.OK:
-                break
-            online.observe(event, n)
-    except BadInput:
-        # an event the executed plan cannot honour (another method's plan may have honoured it)
-        assume(False)
-        raise
-    # the prioritized plan that sizes the first window must always leave a plan in it
-    assert isinstance(online.session, FastSession) and online.session.hint_misses == 0
-    return online.result()
+    return run_online(inst, method).result()
 
 
 @settings(

@@ -12,15 +12,14 @@ from hypothesis import strategies as st
 
 from dmapf.asp.fast import FastSession
 from dmapf.asp.fast.attempts import walker
-from dmapf.asp.fast.graphs import Graphs, lower_bound, vertex_id
-from dmapf.methods.spec import MethodName, MethodSpec, TunnelImpl
-from dmapf.model import Agent, AtGoal, Instance, Objective, Vertex
+from dmapf.asp.fast.graphs import lower_bound, vertex_id
+from dmapf.model import Agent, AtGoal, Instance, Objective
 from dmapf.search import displace, lacam, prioritized
 from dmapf.search.prioritized import Node
 from dmapf.status import Status
 from dmapf.validate import validate
 from test_properties import METHODS, instances
-from walkers import grid_of, plan_of, run_every_method, shortest_path, stage_agents
+from walkers import confined_agents, draw_tunnels, grid_of, plan_of, run_every_method, stage_agents
 
 # a corridor of five cells with a bay under its middle
 CORRIDOR = [".....", "@@.@@"]
@@ -71,17 +70,8 @@ def test_its_plans_are_valid(inst: Instance, confine: bool, data: st.DataObject)
     not: a plan it returns is valid, arrives by the limit, keeps each agent in its tunnel, and is
     the same for the same call."""
     inst = Instance(inst.grid, inst.agents, (), inst.settings)
-    tunnels: dict[int, frozenset[Vertex]] = {}
-    if confine:  # a shortest path and some cells around it
-        cells = sorted(inst.grid.cells())
-        for a in inst.agents:
-            extra = data.draw(st.lists(st.sampled_from(cells), max_size=6))
-            tunnels[a.id] = frozenset(shortest_path(inst.grid, a)) | frozenset(extra) - inst.grid.obstacles
-    method = MethodSpec(MethodName.TUNNELS, TunnelImpl.TC, 0) if tunnels else MethodSpec()
-    graphs = Graphs(inst.grid, method)
-    agents = [
-        graphs.stage_agent(a, a.start, inst.grid.obstacles, tunnels.get(a.id), None) for a in inst.agents
-    ]
+    tunnels = draw_tunnels(inst, data) if confine else {}
+    agents = confined_agents(inst, tunnels)
     lb, why = lower_bound(0, agents)
     assume(why is None)
     limit = lb + data.draw(st.integers(0, 6))

@@ -16,26 +16,18 @@ from hypothesis import strategies as st
 
 from dmapf.asp.fast import FastSession
 from dmapf.asp.fast.attempts import walker
-from dmapf.asp.fast.graphs import Graphs, StageAgent, lower_bound
-from dmapf.methods.spec import MethodName, MethodSpec, TunnelImpl
-from dmapf.model import Agent, AtGoal, Grid, Instance, Plan, Settings, Traversal, Vertex
+from dmapf.asp.fast.graphs import StageAgent, lower_bound
+from dmapf.model import Agent, AtGoal, Grid, Instance, Plan, Settings, Traversal
 from dmapf.search import displace, lacam, prioritized
 from dmapf.search.prioritized import Node
 from dmapf.validate import validate
 from test_properties import METHODS, instances
-from walkers import run_every_method, shortest_path
+from walkers import confined_agents, draw_tunnels, run_every_method
 
 
 def _grid(rows: list[str]) -> Grid:
     blocked = {(x, y) for y, row in enumerate(rows) for x, c in enumerate(row) if c == "@"}
     return Grid(len(rows[0]), len(rows), frozenset(blocked))
-
-
-def _walkers(inst: Instance, tunnels: dict[int, frozenset[Vertex]] | None = None) -> list[StageAgent]:
-    method = MethodSpec(MethodName.TUNNELS, TunnelImpl.TC, 0) if tunnels else MethodSpec()
-    graphs = Graphs(inst.grid, method)
-    obstacles = inst.grid.obstacles
-    return [graphs.stage_agent(a, a.start, obstacles, (tunnels or {}).get(a.id), None) for a in inst.agents]
 
 
 def _as_plan(agents: list[StageAgent], paths: dict[int, list[Node]]) -> Plan:
@@ -66,7 +58,7 @@ def test_agents_step_aside_in_a_corridor_with_one_bay() -> None:
     the least makespan is 4 (distance 2, plus the steps into the bay and back out)."""
     grid = _grid(["...", "@.@"])
     inst = Instance(grid, (Agent(1, (0, 0), (2, 0)), Agent(2, (2, 0), (0, 0))))
-    agents = _walkers(inst)
+    agents = confined_agents(inst, {})
     plan = _plan(inst, agents, 10)
     assert plan is not None and validate(inst, plan).ok
     assert plan.horizon == 4
@@ -85,13 +77,8 @@ def test_stage_zero_plans_are_valid(inst: Instance, confine: bool, latest: bool,
     """Whatever the rules and the order of priority, a plan it returns is valid, arrives by the
     limit, keeps each agent in its tunnel, and is the same for the same call."""
     inst = Instance(inst.grid, inst.agents, (), inst.settings)
-    tunnels: dict[int, frozenset[Vertex]] = {}
-    if confine:  # a shortest path and some cells around it
-        cells = sorted(inst.grid.cells())
-        for a in inst.agents:
-            extra = data.draw(st.lists(st.sampled_from(cells), max_size=6))
-            tunnels[a.id] = frozenset(shortest_path(inst.grid, a)) | frozenset(extra) - inst.grid.obstacles
-    agents = _walkers(inst, tunnels)
+    tunnels = draw_tunnels(inst, data) if confine else {}
+    agents = confined_agents(inst, tunnels)
     lb, why = lower_bound(0, agents)
     assume(why is None)
     limit = lb + data.draw(st.integers(0, 6))
@@ -110,7 +97,7 @@ def test_one_waits_at_a_junction() -> None:
     """Two agents cross at the centre of a plus: one waits a step (makespan 3, lower bound 2)."""
     grid = _grid(["@.@", "...", "@.@"])
     inst = Instance(grid, (Agent(1, (0, 1), (2, 1)), Agent(2, (1, 0), (1, 2))), (), Settings())
-    agents = _walkers(inst)
+    agents = confined_agents(inst, {})
     plan = _plan(inst, agents, 6, target=lower_bound(0, agents)[0])
     assert plan is not None and validate(inst, plan).ok
     assert plan.horizon == 3

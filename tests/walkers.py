@@ -7,11 +7,12 @@ from collections import deque
 from collections.abc import Sequence
 
 from hypothesis import assume
+from hypothesis import strategies as st
 
 from dmapf.asp.fast import FastSession
 from dmapf.asp.fast.graphs import Graphs, StageAgent
 from dmapf.errors import BadInput
-from dmapf.methods.spec import MethodSpec
+from dmapf.methods.spec import MethodName, MethodSpec, TunnelImpl
 from dmapf.model import Agent, Grid, Instance, Plan, Traversal, Vertex
 from dmapf.online import OnlineRun
 from dmapf.search.prioritized import Node
@@ -56,22 +57,48 @@ def shortest_path(grid: Grid, a: Agent) -> list[Vertex]:
     return path[::-1]
 
 
+def draw_tunnels(inst: Instance, data: st.DataObject) -> dict[int, frozenset[Vertex]]:
+    """A tunnel for each agent: a shortest path of it and up to six cells drawn anywhere."""
+    cells = sorted(inst.grid.cells())
+    tunnels = {}
+    for a in inst.agents:
+        extra = data.draw(st.lists(st.sampled_from(cells), max_size=6))
+        tunnels[a.id] = frozenset(shortest_path(inst.grid, a)) | frozenset(extra) - inst.grid.obstacles
+    return tunnels
+
+
+def confined_agents(inst: Instance, tunnels: dict[int, frozenset[Vertex]]) -> list[StageAgent]:
+    """The instance's agents at their starts, each kept to its tunnel if it has one (TC_W0's
+    graphs), or on the whole grid when there are no tunnels."""
+    method = MethodSpec(MethodName.TUNNELS, TunnelImpl.TC, 0) if tunnels else MethodSpec()
+    graphs = Graphs(inst.grid, method)
+    obstacles = inst.grid.obstacles
+    return [graphs.stage_agent(a, a.start, obstacles, tunnels.get(a.id), None) for a in inst.agents]
+
+
+def run_online(inst: Instance, method: MethodSpec) -> OnlineRun:
+    """The fast session's run of ``inst`` with ``method`` (an event the executed plan cannot
+    honour rejects the example; another method's plan may have honoured it). The quick plan
+    that sizes each first window must always have left a plan in it (``hint_misses`` is 0)."""
+    online = OnlineRun(inst, method=method, timeout=10, max_horizon=24)
+    online.start()
+    try:
+        for n, event in enumerate(inst.events):
+            if online.status is not Status.OK:
+                break
+            online.observe(event, n)
+    except BadInput:
+        assume(False)
+        raise
+    assert isinstance(online.session, FastSession) and online.session.hint_misses == 0
+    return online
+
+
 def run_every_method(inst: Instance, methods: Sequence[MethodSpec]) -> list[OnlineRun]:
-    """The fast session's run of ``inst`` with each method (an event it cannot honour rejects
-    the example): every first window held a plan (``hint_misses`` is 0), and every run that ends
-    with a plan ends with a valid one."""
+    """:func:`run_online` with each method; every run that ends with a plan ends with a valid one."""
     runs = []
     for method in methods:
-        online = OnlineRun(inst, method=method, timeout=10, max_horizon=24)
-        online.start()
-        try:
-            for n, event in enumerate(inst.events):
-                if online.status is not Status.OK:
-                    break
-                online.observe(event, n)
-        except BadInput:
-            assume(False)
-        assert isinstance(online.session, FastSession) and online.session.hint_misses == 0
+        online = run_online(inst, method)
         result = online.result()
         if online.status is Status.OK:
             assert result.plan is not None
