@@ -26,6 +26,7 @@ import heapq
 from collections import deque
 from collections.abc import Sequence
 from dataclasses import dataclass, field
+from itertools import pairwise
 
 from dmapf.model import Vertex
 from dmapf.search.prioritized import CLOCK_EVERY, Node, Walker, expired
@@ -274,15 +275,8 @@ def _free(w: Walker, path: list[Node], table: _Table, k: int) -> bool:
     """Is ``path`` a way of ``w``'s graph that meets no one booked?"""
     if not path or path[0] != w.begin or path[-1] != w.goal:
         return False
-    prev: Node | None = None
-    for t, n in enumerate(path, start=k):
-        if prev is not None and n != prev and n not in w.links.get(prev, ()):
-            return False
-        if table.meets(w.vertex.get(prev) if prev is not None else None, w.vertex.get(n), t):
-            return False
-        prev = n
-    goal = w.vertex.get(w.goal)
-    return not (table.stay and goal is not None and table.meets_parked(goal, k + len(path) - 1))
+    steps = pairwise(path)
+    return all(n == m or m in w.links.get(n, ()) for n, m in steps) and not _met(w, path, table, k)
 
 
 def _met(w: Walker, path: list[Node], table: _Table, k: int) -> set[int]:
@@ -315,13 +309,12 @@ def _search(
     the ``fixed`` agents (those ``w`` may not displace). The path (None if none within
     ``budget`` expansions) and the expansions."""
     goal_v = w.vertex.get(w.goal)
-    start = (w.begin, k)
-    best: dict[tuple[Node, int], int] = {start: 0}
-    parent: dict[tuple[Node, int], tuple[Node, int] | None] = {start: None}
     begin_cost = _cost(table.meets(None, w.vertex.get(w.begin), k), fixed, hard)
     if begin_cost is None:
         return None, 0
-    best[start] = begin_cost
+    start = (w.begin, k)
+    best: dict[tuple[Node, int], int] = {start: begin_cost}
+    parent: dict[tuple[Node, int], tuple[Node, int] | None] = {start: None}
     tie = 0
     # (f, -t, tie, g, node, t, done): done marks a state whose arrival for good was priced
     heap: list[tuple[int, int, int, int, Node, int, bool]] = [
