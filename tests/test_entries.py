@@ -3,6 +3,7 @@ agents by the fast backend when a plan of the same makespan allows (asp/fast/ent
 
 from __future__ import annotations
 
+import logging
 from pathlib import Path
 
 import pytest
@@ -104,3 +105,55 @@ def test_when_the_quick_planners_find_no_such_plan_clingo_looks_on_the_full_wind
     assert validate(inst, result.plan).ok
     assert _on(result.stage_plans[0], (1, 2), 0) == set()
     assert result.stages[0].solve_calls == 2  # the search's attempt, then the one without entries
+
+
+def test_the_entries_are_forbidden_on_the_window_the_search_found_its_plan_on(
+    monkeypatch: pytest.MonkeyPatch, caplog: pytest.LogCaptureFixture
+) -> None:
+    # no quick plan: the search finds the plan on the full window, which the tie-break then reuses
+    # (one more solve with the entries forbidden) instead of grounding that window again; of the
+    # six shortest ways from (0, 0) to (2, 2), one avoids both entries
+    from dmapf.asp.fast import attempts, entries
+    from dmapf.asp.fast.session import FastSession
+
+    monkeypatch.setattr(attempts, "prioritized_hint", lambda *_, **__: None)
+    monkeypatch.setattr(entries, "keep_entries_free", lambda *_, **__: None)
+    inst = Instance(Grid(3, 3), (Agent(1, (0, 0), (2, 2)),), entries=frozenset({(1, 0), (1, 1)}))
+    with caplog.at_level(logging.DEBUG, logger="dmapf.asp.fast.session"):
+        reused = run(inst)
+    messages = [r.getMessage() for r in caplog.records]
+    assert "stage 0, entries kept free at horizon 4 on the window of attempt 1 (horizon 4): ok" in messages
+    monkeypatch.setattr(FastSession, "_holding", lambda *_, **__: None)  # the window grounded anew
+    fresh = run(inst)
+    for result in (reused, fresh):
+        assert result.status is Status.OK and result.plan is not None
+        assert validate(inst, result.plan).ok
+        assert result.plan[1].path == ((0, 0), (0, 1), (0, 2), (1, 2), (2, 2))
+        assert result.stages[0].makespan == 4 and result.stages[0].optimal
+        assert result.stages[0].solve_calls == 2  # the search's, then the one without entries
+    assert reused.stages[0].atoms < fresh.stages[0].atoms  # no second copy of the window
+
+
+def test_on_a_ladder_the_entries_are_kept_free_at_the_rung_of_the_plan(
+    caplog: pytest.LogCaptureFixture,
+) -> None:
+    # g5-instance5's first join with Revise-and-Augment: the plan at 38 is found on the window of
+    # 39 (a rung, asp/fast/ladder.py), and the tie-break forbids the entries on that window
+    from dmapf.data import benchmark_folder
+    from dmapf.methods.spec import MethodName, MethodSpec
+
+    group = benchmark_folder("dmapf-tplp2025") / "20x20_v5"
+    inst = next(c.instance for c in convert_group(group, group.parent) if c.entry.name == "g5-instance5")
+    with caplog.at_level(logging.DEBUG, logger="dmapf.asp.fast.session"):
+        result = run(inst, method=MethodSpec(MethodName.REVISE))
+    messages = [r.getMessage() for r in caplog.records]
+    assert "stage 1, entries kept free at horizon 38 on the window of attempt 7 (horizon 39): ok" in messages
+    assert result.status is Status.OK and result.plan is not None
+    assert validate(inst, result.plan).ok
+    stage = result.stages[1]
+    assert stage.optimal and stage.makespan == 38
+    k = inst.events[0].time
+    agents = {a.id: a for a in (*inst.agents, *(j for e in inst.events for j in e.join))}
+    for r in result.stage_plans[1]:
+        own = {agents[r.agent].start, agents[r.agent].goal, r.at(k)}
+        assert not {v for t, v in enumerate(r.path, start=r.start_time) if t > k} & (inst.entries - own)

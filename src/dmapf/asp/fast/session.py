@@ -269,9 +269,19 @@ class FastSession:
             narrow, kept_off = entries.narrowed(stage, doors)
             offenders = [stage.agents[i] for i in kept_off]  # those that can keep off
             if entries.on_others_entries(plan, k, doors, offenders):
-                free = entries.keep_entries_free(
-                    self.grid, self.settings, narrow, prefix, makespan, self._last_plan, entries.budget(quick)
-                )
+                free = None
+                if hint is not None and hint.horizon <= makespan:
+                    # (where the stage's quick planners found no plan this short, they find none
+                    # on the graphs without the entries either: a subgraph, a quarter of the work)
+                    free = entries.keep_entries_free(
+                        self.grid,
+                        self.settings,
+                        narrow,
+                        prefix,
+                        makespan,
+                        self._last_plan,
+                        entries.budget(quick),
+                    )
                 if free is None:
                     free = self._entries_attempt(stage, prefix, makespan, deadline, stats, kept_off)
                 if free is not None:
@@ -597,15 +607,12 @@ class FastSession:
         kept_off: frozenset[AgentId],
     ) -> Plan | None:
         """A plan of horizon ``h`` with no agent on another's entry after the stage's time, from
-        one attempt on the full window; None when there is none, or when its grounding would
-        overrun the budget or take longer than ENTRIES_MAX_S: a preference is not worth a long
-        grounding."""
+        one clingo attempt on the full window; None when there is none, or when its grounding
+        would overrun the budget or take longer than ENTRIES_MAX_S: a preference is not worth a
+        long grounding. Where the search's window that found the plan is still grounded (the
+        usual case, :meth:`_holding`), the entries are forbidden on it: one more solve, no
+        grounding but the constraint's."""
         doors = self.instance.entries
-        window = policy.full_window(stage, h)
-        units = facts.window_size(stage, window, h)
-        worth = policy.grounding_seconds(units) <= entries.ENTRIES_MAX_S
-        if not worth or self.budget.refusal(units, deadline):
-            return None
 
         def forbid(n: int) -> list[ctlx.Part]:
             ctlx.add_facts(self.control, entries.banned_facts(self.grid, stage, n, doors, kept_off), stats)
@@ -613,6 +620,29 @@ class FastSession:
             self.control.add(name, ["s", "a"], entries.forbid_program(n))
             return [(name, [clingo.Number(stage.index), clingo.Number(n)])]
 
+        holding = self._holding(stage, h, rungs=True)
+        if holding is not None:
+            n, top = holding
+            self._switch_to(n, h)
+            ctlx.ground(self.control, forbid(n), stats)
+            status, symbols = ctlx.solve(self.control, deadline, stats)
+            log.debug(
+                "stage %d, entries kept free at horizon %d on the window of attempt %d (horizon %d): %s",
+                stage.index,
+                h,
+                n,
+                top,
+                status.value,
+            )
+            if status is not Status.OK:
+                return None
+            positions = decode(stage, self.grid.width, symbols)
+            return merge(prefix, cut(positions, h) if top > h else positions, stage.time)
+        window = policy.full_window(stage, h)
+        units = facts.window_size(stage, window, h)
+        worth = policy.grounding_seconds(units) <= entries.ENTRIES_MAX_S
+        if not worth or self.budget.refusal(units, deadline):
+            return None
         status, symbols = self._attempt_at(h, window, units, deadline, stats, forbid)
         if status is not Status.OK:
             return None
@@ -720,37 +750,48 @@ class FastSession:
             self.budget.learn(units, grounding, grown)
         return n, clingo.Function("query", [s, a])
 
-    def _reuse(self, stage: Stage, h: int) -> changes.Reuse | None:
-        """When an attempt found the plan at ``h`` on the full window of ``stage`` (every delay
-        bound in full, no corridor, span or subset) and is still grounded (the live attempt, or
-        the one kept switched off, see :meth:`_release`): a function that grounds more parts of
-        that attempt (``extra(n)``), switches it on and solves it again, for the fewest-changes
-        optimisation (asp/fast/changes.py) to add to the ground window instead of grounding it
-        once more."""
+    def _holding(self, stage: Stage, h: int, rungs: bool = False) -> tuple[int, int] | None:
+        """The attempt still grounded whose full window holds the plans of horizon ``h`` (every
+        delay bound in full, no corridor, span or subset), and that window's horizon: the live
+        attempt or the one kept switched off (see :meth:`_release`) at ``h``, or the ladder's
+        window at ``h`` or, with ``rungs``, above it with a rung of ``h``; None if there is none."""
         if self._found is not None and self._found[1] == h and self._full(stage, self._found):
-            n = self._found[0]
-        elif self._kept is not None and self._kept[1] == h:
-            n = self._kept[0]
-        elif self._ladder is not None and self._ladder.horizon == h:
-            n = self._ladder.attempt
-        else:
+            return self._found[0], h
+        if self._kept is not None and self._kept[1] == h:
+            return self._kept[0], h
+        ladder = self._ladder
+        if ladder is not None and (ladder.horizon == h or (rungs and h in ladder.rungs)):
+            return ladder.attempt, ladder.horizon
+        return None
+
+    def _switch_to(self, n: int, h: int) -> None:
+        """Switch attempt ``n``'s window (one of :meth:`_holding`) on for the plans of ``h``."""
+        ladder = self._ladder
+        if ladder is not None and ladder.attempt == n:  # the ladder's window, only h's rung on
+            self._release(keep=True)
+            ladder.switch_on(self.control, h if h < ladder.horizon else None)
+            return
+        kept = self._kept
+        if kept is not None and kept[0] == n:  # switch the live attempt off, the kept one on
+            if self._query is not None:
+                self.control.release_external(self._query)
+            self.control.assign_external(kept[3], True)
+            self._query, self._found, self._kept = kept[3], kept[:3], None
+
+    def _reuse(self, stage: Stage, h: int) -> changes.Reuse | None:
+        """When an attempt found the plan at ``h`` on the full window of ``stage`` and is still
+        grounded (:meth:`_holding`): a function that grounds more parts of that attempt
+        (``extra(n)``), switches it on and solves it again, for the fewest-changes optimisation
+        (asp/fast/changes.py) to add to the ground window instead of grounding it once more."""
+        holding = self._holding(stage, h)
+        if holding is None:
             return None
+        n = holding[0]
 
         def solve(
             deadline: float | None, stats: SolveStats, extra: Callable[[int], list[ctlx.Part]]
         ) -> tuple[Status, list[clingo.Symbol]]:
-            ladder = self._ladder
-            if ladder is not None and ladder.attempt == n:  # the ladder's window, every rung off
-                self._release(keep=True)
-                ladder.switch_on(self.control, None)
-                ctlx.ground(self.control, extra(n), stats)
-                return ctlx.solve(self.control, deadline, stats)
-            kept = self._kept
-            if kept is not None and kept[0] == n:  # switch the live attempt off, the kept one on
-                if self._query is not None:
-                    self.control.release_external(self._query)
-                self.control.assign_external(kept[3], True)
-                self._query, self._found, self._kept = kept[3], kept[:3], None
+            self._switch_to(n, h)
             ctlx.ground(self.control, extra(n), stats)
             return ctlx.solve(self.control, deadline, stats)
 
