@@ -24,11 +24,12 @@ from dmapf.asp.fast.graphs import Graphs, Stage
 from dmapf.errors import BadInput
 from dmapf.io.movingai import grid_from_rows
 from dmapf.methods.spec import MethodName, MethodSpec
-from dmapf.model import Agent, Instance
+from dmapf.model import Agent, Instance, Plan, Traversal
 from dmapf.online import OnlineRun
 from dmapf.status import Status
 from dmapf.validate import validate
 from test_limits import least_makespan, small_instances
+from walkers import grid_of, plan_of
 
 REPLAN = MethodSpec(MethodName.REPLAN)
 ROWS = [".....", "@@.@@", "@@@@@", "....."]
@@ -121,3 +122,21 @@ def test_what_the_subsets_decide_is_the_least_makespan(inst: Instance) -> None:
     if best is not None:
         assert session.plan is not None and validate(inst, session.plan).ok
         assert record.optimal and record.makespan == best
+
+
+def test_where_the_others_find_no_way_around_the_subset_its_agents_step_aside() -> None:
+    """A subset's plan puts agent 2 on its goal in the corridor's middle at time 1, for good, and
+    agent 1 must cross that cell: planned around the plan kept as it is, agent 1 is stuck. With
+    the planned agents stepping aside, agent 2 waits in the bay until agent 1 has passed: a plan
+    of the whole stage at the horizon, valid."""
+    grid = grid_of([".....", "@@.@@"])
+    inst = Instance(grid, (Agent(1, (0, 0), (4, 0)), Agent(2, (2, 1), (2, 0))))
+    stage = _stage(inst)
+    theirs = Plan.of([Traversal(2, 0, ((2, 1), (2, 0)))])
+    ours = subsets.SubsetPlan(grid, stage, {2}, theirs, 5, stay=True, following=False)
+    paths, stuck = ours.extended()
+    assert paths is None and stuck == {1}
+    paths = ours.displaced(10_000)
+    assert paths is not None and len(paths[2]) > 2  # agent 2 arrives after agent 1 has passed
+    plan = plan_of(list(stage.agents.values()), paths)
+    assert plan.horizon <= 5 and validate(inst, plan).ok

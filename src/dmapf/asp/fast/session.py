@@ -464,7 +464,17 @@ class FastSession:
             mine = merge(prefix, decode(stage, self.grid.width, symbols), stage.time)
             planning = time.perf_counter()
             partial: dict[AgentId, list[Node]] = {}
-            ours = subsets.SubsetPlan(self.grid, stage, members, mine, h, stay, following, deadline)
+            ours = subsets.SubsetPlan(
+                self.grid,
+                stage,
+                members,
+                mine,
+                h,
+                stay,
+                following,
+                deadline,
+                self._last_plan,
+            )
             paths, stuck = ours.extended(partial=partial)
             log.debug(
                 "stage %d, horizon %d on %d of %d agents: %s (%.3f s)",
@@ -488,7 +498,10 @@ class FastSession:
             )
             # the subset's agents first on their plan but movable (promotions), on a budget that
             # is a share of what the next subset's grounding costs
-            paths = ours.cooperative(subsets.cooperative_budget(policy.grounding_seconds(units)))
+            budget = subsets.cooperative_budget(policy.grounding_seconds(units))
+            paths = ours.cooperative(budget)
+            if paths is None:
+                paths = ours.displaced(budget)
             if paths is not None:
                 return Status.OK, paths
         if last is None or allowed is None or ctlx.expired(deadline):

@@ -29,7 +29,7 @@ from dataclasses import dataclass
 from dmapf.asp.fast.attempts import EXPANSIONS_PER_SECOND, Attempt, previous_nodes, spans_of, walker
 from dmapf.asp.fast.graphs import Stage
 from dmapf.model import AgentId, Grid, Plan
-from dmapf.search import prioritized
+from dmapf.search import displace, prioritized
 from dmapf.search.prioritized import Node
 
 # The slack classes: the agents with at most this many steps to spare at the horizon
@@ -125,6 +125,7 @@ class SubsetPlan:
     stay: bool
     following: bool
     deadline: float | None = None
+    before: Plan | None = None  # the plan before the stage's change, which the others prefer in displaced()
 
     def walkers(self) -> tuple[list[prioritized.Walker], list[prioritized.Walker]]:
         """The quick planners' walkers: the members' preferring their plans, and the others'."""
@@ -167,6 +168,29 @@ class SubsetPlan:
         their plans: promotions may put the others before them, so that they move."""
         fixed, others = self.walkers()
         return prioritized.plan(
+            [*fixed, *others],
+            self.stage.time,
+            self.h,
+            stay=self.stay,
+            following=self.following,
+            target=self.h,
+            budget=budget,
+            deadline=self.deadline,
+        )
+
+    def displaced(self, budget: int) -> dict[AgentId, list[Node]] | None:
+        """Planned agents that step aside (:func:`dmapf.search.displace.plan`) at ``h``, the
+        members first on their plans and the others on their plans from ``before`` where they
+        are still free: an agent with no way around those before it goes through them, and
+        those it meets are planned again after it."""
+        fixed, _ = self.walkers()
+        k, agents = self.stage.time, self.stage.agents
+        others = [
+            walker(sa, previous_nodes(self.grid, sa, k, self.before))
+            for i, sa in agents.items()
+            if i not in self.members
+        ]
+        return displace.plan(
             [*fixed, *others],
             self.stage.time,
             self.h,
