@@ -113,8 +113,9 @@ def test_one_waits_at_a_junction() -> None:
 @given(instances())
 def test_every_stage_can_start_from_its_plan(inst: Instance) -> None:
     """With cooperative A*, the displacing planner and the subsets switched off, every stage's
-    first window is this planner's plan (at its horizon): it always holds a plan, and every run
-    ends with a valid plan."""
+    first window is this planner's plan (at its horizon) where it runs (not after a change with
+    agents held to their paths or tunnels): it always holds a plan, and every run ends with a
+    valid plan."""
     used = 0
     plan_of = lacam.plan
 

@@ -277,8 +277,9 @@ def prioritized_hint(
     there is none), after a change and if ``displacing``, planned agents step aside for those
     that find no way (:mod:`dmapf.search.displace`: the joins of agents kept to their old paths,
     where cooperative A* mostly finds nothing); its plan, which ends earlier, replaces A*'s.
-    While the best plan still misses the bound, PIBT with LaCAM's search
-    (:mod:`dmapf.search.lacam`) looks for one that ends earlier, and, if it found one, with its
+    While the best plan still misses the bound, and no agent is held to its path or tunnel,
+    PIBT with LaCAM's search (:mod:`dmapf.search.lacam`) looks for one that ends earlier, and,
+    if it found one, with its
     other order of priority too (where the first order found nothing in its budget, the second
     mostly finds nothing in its own either; of the stages measured only g2-instance3's join had
     a plan from it, and grounds its window instead); the plan with the earliest last arrival is
@@ -348,8 +349,13 @@ def prioritized_hint(
         end = ends("displacing", moved, since)
         if end is not None:
             paths, horizon = moved, end
-    for latest in (False, True):  # PIBT's two orders of priority, as long as the bound is missed
-        if horizon is not None and horizon <= lb:
+    # PIBT's two orders of priority, as long as the bound is missed; not where agents are held to
+    # their paths or tunnels (TC, TG, R&A after a change): PIBT moves every agent greedily towards
+    # its goal, and one that cannot step off its path boxes the others in (on the D-MAPF stages of
+    # experiments 1 and 2 it found a plan in none of its 26 calls there, 6.1 s in all)
+    held = any(w.confined for w in walkers)
+    for latest in (False, True):
+        if held or (horizon is not None and horizon <= lb):
             break
         since = time.perf_counter()
         # bounded by the same limit, not by the best horizon so far: its search finds a plan

@@ -496,12 +496,16 @@ class FastSession:
                 lambda larger: facts.window_size(stage, subsets.window(stage, h, larger, full), h),
                 min(allowed, left),
             )
-            # the subset's agents first on their plan but movable (promotions), on a budget that
+            # the subset's agents first on their plan but movable: by promotions, then by stepping
+            # aside for those that find no way (the others on their plans from before the change,
+            # then afresh: W2 tunnels on room need the latter, i1-input7), each on a budget that
             # is a share of what the next subset's grounding costs
             budget = subsets.cooperative_budget(policy.grounding_seconds(units))
             paths = ours.cooperative(budget)
             if paths is None:
                 paths = ours.displaced(budget)
+            if paths is None and self._last_plan is not None:
+                paths = ours.displaced(budget, before=False)
             if paths is not None:
                 return Status.OK, paths
         if last is None or allowed is None or ctlx.expired(deadline):

@@ -178,15 +178,15 @@ class SubsetPlan:
             deadline=self.deadline,
         )
 
-    def displaced(self, budget: int) -> dict[AgentId, list[Node]] | None:
+    def displaced(self, budget: int, before: bool = True) -> dict[AgentId, list[Node]] | None:
         """Planned agents that step aside (:func:`dmapf.search.displace.plan`) at ``h``, the
-        members first on their plans and the others on their plans from ``before`` where they
-        are still free: an agent with no way around those before it goes through them, and
-        those it meets are planned again after it."""
+        members first on their plans and the others (with ``before``) on their plans from
+        ``self.before`` where they are still free: an agent with no way around those before it
+        goes through them, and those it meets are planned again after it."""
         fixed, _ = self.walkers()
         k, agents = self.stage.time, self.stage.agents
         others = [
-            walker(sa, previous_nodes(self.grid, sa, k, self.before))
+            walker(sa, previous_nodes(self.grid, sa, k, self.before) if before else None)
             for i, sa in agents.items()
             if i not in self.members
         ]
