@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import logging
 from pathlib import Path
+from typing import Any
 
 import pytest
 
@@ -135,25 +136,35 @@ def test_the_entries_are_forbidden_on_the_window_the_search_found_its_plan_on(
 
 
 def test_on_a_ladder_the_entries_are_kept_free_at_the_rung_of_the_plan(
-    caplog: pytest.LogCaptureFixture,
+    monkeypatch: pytest.MonkeyPatch, caplog: pytest.LogCaptureFixture
 ) -> None:
-    # g5-instance5's first join with Revise-and-Augment: the plan at 38 is found on the window of
-    # 39 (a rung, asp/fast/ladder.py), and the tie-break forbids the entries on that window
-    from dmapf.data import benchmark_folder
-    from dmapf.methods.spec import MethodName, MethodSpec
+    # the quick plan made two steps late (the agent waits at its start), and the ladder taken
+    # whatever its window's size: the search decides the lower bound 4 on the window of horizon 5
+    # (a rung, asp/fast/ladder.py), and the tie-break forbids the entries on that window, its
+    # rung of 4 on
+    from dmapf.asp.fast import attempts, ladder
+    from dmapf.asp.fast.attempts import HINT_SLACK, Hint, spans_of
 
-    group = benchmark_folder("dmapf-tplp2025") / "20x20_v5"
-    inst = next(c.instance for c in convert_group(group, group.parent) if c.entry.name == "g5-instance5")
+    quick = attempts.prioritized_hint
+
+    def late(*args: Any, **kwargs: Any) -> Hint | None:
+        hint = quick(*args, **kwargs)
+        if hint is None:
+            return None
+        paths = {i: [p[0], p[0], *p] for i, p in hint.paths.items()}
+        delays = {i: d + 2 for i, d in hint.delays.items()}
+        spans = {i: spans_of(p, args[2], HINT_SLACK) for i, p in paths.items()}
+        return Hint(hint.horizon + 2, delays, spans, paths)
+
+    monkeypatch.setattr(attempts, "prioritized_hint", late)
+    monkeypatch.setattr(ladder, "LADDER_GROWTH", 100.0)
+    inst = Instance(Grid(3, 3), (Agent(1, (0, 0), (2, 2)),), entries=frozenset({(1, 0), (1, 1)}))
     with caplog.at_level(logging.DEBUG, logger="dmapf.asp.fast.session"):
-        result = run(inst, method=MethodSpec(MethodName.REVISE))
+        result = run(inst)
     messages = [r.getMessage() for r in caplog.records]
-    assert "stage 1, entries kept free at horizon 38 on the window of attempt 7 (horizon 39): ok" in messages
+    assert "stage 0, horizon 4 on the window of attempt 1 (horizon 5): ok" in messages
+    assert "stage 0, entries kept free at horizon 4 on the window of attempt 1 (horizon 5): ok" in messages
     assert result.status is Status.OK and result.plan is not None
     assert validate(inst, result.plan).ok
-    stage = result.stages[1]
-    assert stage.optimal and stage.makespan == 38
-    k = inst.events[0].time
-    agents = {a.id: a for a in (*inst.agents, *(j for e in inst.events for j in e.join))}
-    for r in result.stage_plans[1]:
-        own = {agents[r.agent].start, agents[r.agent].goal, r.at(k)}
-        assert not {v for t, v in enumerate(r.path, start=r.start_time) if t > k} & (inst.entries - own)
+    assert result.stages[0].optimal and result.stages[0].makespan == 4
+    assert result.plan[1].path == ((0, 0), (0, 1), (0, 2), (1, 2), (2, 2))
