@@ -127,15 +127,22 @@ class SubsetPlan:
     deadline: float | None = None
     before: Plan | None = None  # the plan before the stage's change, which the others prefer in displaced()
 
-    def walkers(self) -> tuple[list[prioritized.Walker], list[prioritized.Walker]]:
-        """The quick planners' walkers: the members' preferring their plans, and the others'."""
+    def walkers(
+        self, before: Plan | None = None
+    ) -> tuple[list[prioritized.Walker], list[prioritized.Walker]]:
+        """The quick planners' walkers: the members' preferring their plans, and the others'
+        (preferring their plans in ``before``, if given)."""
         k, agents = self.stage.time, self.stage.agents
         fixed = [
             walker(sa, previous_nodes(self.grid, sa, k, self.plan))
             for i, sa in agents.items()
             if i in self.members
         ]
-        others = [walker(sa) for i, sa in agents.items() if i not in self.members]
+        others = [
+            walker(sa, previous_nodes(self.grid, sa, k, before))
+            for i, sa in agents.items()
+            if i not in self.members
+        ]
         return fixed, others
 
     def extended(
@@ -166,31 +173,24 @@ class SubsetPlan:
     def cooperative(self, budget: int) -> dict[AgentId, list[Node]] | None:
         """Cooperative A* (:func:`dmapf.search.prioritized.plan`) at ``h``, the members first on
         their plans: promotions may put the others before them, so that they move."""
-        fixed, others = self.walkers()
-        return prioritized.plan(
-            [*fixed, *others],
-            self.stage.time,
-            self.h,
-            stay=self.stay,
-            following=self.following,
-            target=self.h,
-            budget=budget,
-            deadline=self.deadline,
-        )
+        return self._planned(prioritized.plan, self.walkers(), budget)
 
     def displaced(self, budget: int, before: bool = True) -> dict[AgentId, list[Node]] | None:
         """Planned agents that step aside (:func:`dmapf.search.displace.plan`) at ``h``, the
         members first on their plans and the others (with ``before``) on their plans from
         ``self.before`` where they are still free: an agent with no way around those before it
         goes through them, and those it meets are planned again after it."""
-        fixed, _ = self.walkers()
-        k, agents = self.stage.time, self.stage.agents
-        others = [
-            walker(sa, previous_nodes(self.grid, sa, k, self.before) if before else None)
-            for i, sa in agents.items()
-            if i not in self.members
-        ]
-        return displace.plan(
+        return self._planned(displace.plan, self.walkers(self.before if before else None), budget)
+
+    def _planned(
+        self,
+        planner: Callable[..., dict[AgentId, list[Node]] | None],
+        walkers: tuple[list[prioritized.Walker], list[prioritized.Walker]],
+        budget: int,
+    ) -> dict[AgentId, list[Node]] | None:
+        """``planner`` (one of the quick planners' ``plan``) on the members, then the others, at ``h``."""
+        fixed, others = walkers
+        return planner(
             [*fixed, *others],
             self.stage.time,
             self.h,
