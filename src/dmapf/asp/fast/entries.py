@@ -6,9 +6,11 @@ enters there makes the join impossible (it is refused, semantics section 9). So 
 stage found puts an agent on an entry that is not its own (its start, its goal, or where it
 stands at the stage's time), the stage looks for a plan of the same makespan without that: first
 the quick planners of :mod:`dmapf.asp.fast.attempts` on each agent's graph without the others'
-entries, within the stage's planning budget; then, if they find none, one clingo attempt on the
-horizon's full window with the others' entries forbidden (:func:`banned_facts`,
-:func:`forbid_program`), if its grounding fits the budget. A plan found is as optimal as the
+entries, within the stage's planning budget (not where the stage's own found no plan that
+short); then, if they find none, one clingo attempt on the horizon's full window with the others'
+entries forbidden (:func:`banned_facts`, :func:`forbid_program`): on the search's own window when
+it is still grounded (``FastSession._entries_attempt``), else on one grounded for it if that fits
+the budget. A plan found is as optimal as the
 first (its makespan is the one proven least) and replaces it; if none, the first plan stays.
 """
 
