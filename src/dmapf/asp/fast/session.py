@@ -464,17 +464,7 @@ class FastSession:
             mine = merge(prefix, decode(stage, self.grid.width, symbols), stage.time)
             planning = time.perf_counter()
             partial: dict[AgentId, list[Node]] = {}
-            ours = subsets.SubsetPlan(
-                self.grid,
-                stage,
-                members,
-                mine,
-                h,
-                stay,
-                following,
-                deadline,
-                self._last_plan,
-            )
+            ours = subsets.SubsetPlan(self.grid, stage, members, mine, h, stay, following, deadline)
             paths, stuck = ours.extended(partial=partial)
             log.debug(
                 "stage %d, horizon %d on %d of %d agents: %s (%.3f s)",
@@ -503,9 +493,9 @@ class FastSession:
             budget = subsets.cooperative_budget(policy.grounding_seconds(units))
             paths = ours.cooperative(budget)
             if paths is None:
-                paths = ours.displaced(budget)
+                paths = ours.displaced(budget, self._last_plan)
             if paths is None and self._last_plan is not None:
-                paths = ours.displaced(budget, before=False)
+                paths = ours.displaced(budget)
             if paths is not None:
                 return Status.OK, paths
         if last is None or allowed is None or ctlx.expired(deadline):

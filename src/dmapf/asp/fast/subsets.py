@@ -125,7 +125,6 @@ class SubsetPlan:
     stay: bool
     following: bool
     deadline: float | None = None
-    before: Plan | None = None  # the plan before the stage's change, which the others prefer in displaced()
 
     def walkers(
         self, before: Plan | None = None
@@ -175,12 +174,12 @@ class SubsetPlan:
         their plans: promotions may put the others before them, so that they move."""
         return self._planned(prioritized.plan, self.walkers(), budget)
 
-    def displaced(self, budget: int, before: bool = True) -> dict[AgentId, list[Node]] | None:
+    def displaced(self, budget: int, before: Plan | None = None) -> dict[AgentId, list[Node]] | None:
         """Planned agents that step aside (:func:`dmapf.search.displace.plan`) at ``h``, the
-        members first on their plans and the others (with ``before``) on their plans from
-        ``self.before`` where they are still free: an agent with no way around those before it
-        goes through them, and those it meets are planned again after it."""
-        return self._planned(displace.plan, self.walkers(self.before if before else None), budget)
+        members first on their plans and the others on their plans in ``before`` (the plan
+        before the stage's change, if given) where they are still free: an agent with no way
+        around those before it goes through them, and those it meets are planned again after it."""
+        return self._planned(displace.plan, self.walkers(before), budget)
 
     def _planned(
         self,
