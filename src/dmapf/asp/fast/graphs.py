@@ -172,6 +172,41 @@ class Graphs:
         return graph
 
 
+def pinned(sa: StageAgent) -> Vertex | None:
+    """The vertex ``sa`` is on at every time of its stage, if its graph is that vertex alone: an
+    agent on its goal whose tunnel of width 0, or remaining path, is its goal (with ``at_goal:
+    stay``). No other agent can use it; :meth:`FastSession.solve_change` takes it out of theirs."""
+    g = sa.graph
+    if len(g.vertex) == 1 and g.begin == g.goal and g.begin in g.vertex:
+        return g.vertex[g.begin]
+    return None
+
+
+WALL_NAMES = 5  # the pinned agents a message names, at most
+
+
+def walled_in(grid: Grid, sa: StageAgent, pos: Vertex | None, pins: dict[Vertex, AgentId]) -> str:
+    """Why ``sa`` (at ``pos``, None: outside) cannot reach its goal when agents are pinned
+    (``pins``: their vertices): the pinned agents between the cells it can reach and those from
+    which its goal can be reached (or else all those next to the cells it can reach)."""
+    g = sa.graph
+
+    def touching(cells: set[Vertex]) -> set[AgentId]:
+        return {pins[u] for v in cells for u in (v, *grid.neighbours(v)) if u in pins}
+
+    here = touching({g.vertex[n] for n in sa.dstart if n in g.vertex} | {pos or sa.agent.start})
+    there = touching({g.vertex[n] for n in sa.dgoal if n in g.vertex} | {sa.agent.goal})
+    wall = sorted(here & there or here)
+    if not wall:
+        return ""
+    named = ", ".join(map(str, wall[:WALL_NAMES]))
+    if len(wall) > WALL_NAMES:
+        named += f" and {len(wall) - WALL_NAMES} more"
+    if len(wall) == 1:
+        return f" past agent {named}, which cannot leave its goal"
+    return f" past agents {named}, which cannot leave their goals"
+
+
 def within(sa: StageAgent, allowed: Callable[[Vertex], bool]) -> StageAgent:
     """``sa`` on the part of its graph whose vertices are ``allowed`` (the node outside the grid
     stays), its distances recomputed: a narrower graph for a quick planner's try."""

@@ -15,7 +15,7 @@ import dmapf.asp.fast.facts as facts
 import dmapf.asp.fast.program as program
 from dmapf.asp.fast import entries, subsets
 from dmapf.asp.fast.attempts import Attempt, Hint, HorizonSearch
-from dmapf.asp.fast.graphs import Graphs, Stage, StageAgent, home_since, lower_bound
+from dmapf.asp.fast.graphs import Graphs, Stage, StageAgent, home_since, lower_bound, pinned, walled_in
 from dmapf.asp.fast.ladder import LADDER_SPAN, Ladder, cut, enough_undecided, worth_a_window
 from dmapf.asp.fast.models import decode, hint_positions, merge, node_positions
 from dmapf.asp.limits import Budget
@@ -23,12 +23,16 @@ from dmapf.asp.session import Anytime, Change, SessionArgs, SolveStats, StageOut
 from dmapf.errors import SolverError
 from dmapf.limits import MIB, resident_memory
 from dmapf.methods.spec import Changes, MethodName
-from dmapf.model import AgentId, AtGoal, AtStart, Objective, Plan, Vertex
+from dmapf.model import Agent, AgentId, AtGoal, AtStart, Objective, Plan, Vertex
 from dmapf.search import departures
 from dmapf.search.prioritized import Node
 from dmapf.status import Status
 
 log = logging.getLogger(__name__)
+
+# an agent's graph in a stage is built from: the agent, its position (None: outside), its tunnel
+# and its remaining path (methods that confine it), since when it has been on its goal
+Place = tuple[Agent, Vertex | None, frozenset[Vertex] | None, tuple[Vertex, ...] | None, int | None]
 
 
 class FastSession:
@@ -92,6 +96,7 @@ class FastSession:
         self.anytime = None  # until the stage's own (_solve_stage)
         k = change.time
         agents: list[StageAgent] = []
+        places: list[Place] = []  # what each agent's graph is built from
         joining = {j.id for j in change.join}
         for a in change.present:
             if ctlx.expired(deadline):
@@ -111,13 +116,42 @@ class FastSession:
             home = home_since(r, a.goal, k) if r is not None and pos == a.goal else None
             tunnel = change.tunnels.get(a.id) if old else None
             path = change.paths.get(a.id) if old else None
+            places.append((a, pos, tunnel, path, home))
             agents.append(self.graphs.stage_agent(a, pos, change.blocked, tunnel, path, home))
+        if self.settings.at_goal is AtGoal.STAY:
+            agents = self._around_pinned(places, agents, change.blocked)
         index = (self._stage.index + 1) if self._stage else 1
         if self._last_plan is None:  # a session taking up the run (OnlineRun.rescue)
             self._last_plan = change.before
         before = change.before if self.method.changes is Changes.MIN else None
         self._before = changes.Before(before, change.old_agents) if before is not None else None
         return self._solve_stage(index, k, agents, change.prefix, deadline, started)
+
+    def _around_pinned(
+        self, places: list[Place], agents: list[StageAgent], blocked: frozenset[Vertex]
+    ) -> list[StageAgent]:
+        """The stage's agents with the vertices of the pinned ones (those that cannot leave their
+        goal: :func:`graphs.pinned`) taken out of the others' graphs, until no more are pinned.
+        The plans are the same (a pinned vertex is taken at every time); the windows are smaller,
+        the distances longer (a stronger lower bound), and a goal walled in by pinned agents is
+        seen as unreachable at once instead of at every horizon up to the cap."""
+        pins: dict[Vertex, AgentId] = {}
+        while True:
+            found = {v: sa.agent.id for sa in agents if (v := pinned(sa)) is not None}
+            if found.keys() <= pins.keys():
+                break
+            pins = found
+            held = blocked | frozenset(pins)
+            agents = [
+                sa if pinned(sa) is not None else self.graphs.stage_agent(a, pos, held, tunnel, path, home)
+                for sa, (a, pos, tunnel, path, home) in zip(agents, places, strict=True)
+            ]
+        if pins:
+            log.debug("%d agents cannot leave their goals: out of the others' graphs", len(pins))
+        for sa, (_, pos, *_) in zip(agents, places, strict=True):
+            if pins and sa.dgoal.get(sa.graph.begin) is None:
+                sa.graph.restriction += walled_in(self.grid, sa, pos, pins)
+        return agents
 
     # ---- one stage -----------------------------------------------------------------------------
 
