@@ -93,3 +93,16 @@ def test_the_message_names_the_pinned_agents_in_the_way() -> None:
         walled_in(grid, sa, (3, 3), pins)
         == f" past agents {named} and 7 more, which cannot leave their goals"
     )
+
+
+def test_the_graphs_of_earlier_pinned_agents_are_forgotten() -> None:
+    """Each stage's pinned agents give the others graphs of their own; a later stage keeps only
+    those of its own blocked vertices, so that a long run's caches do not grow stage by stage."""
+    inst = _instance([".....", "....."])
+    graphs = Graphs(inst.grid, REVISE)
+    blocked = inst.grid.obstacles
+    for held in (blocked | {(2, 0)}, blocked | {(3, 0)}, blocked):
+        graphs.stage_agent(JOINER, (0, 0), held, None, None)
+    graphs.keep_only(blocked)
+    assert {cells[1] for cells in graphs._graph_cache} == {blocked}
+    assert {key[0][1] for key in graphs._dgoal_cache} == {blocked}

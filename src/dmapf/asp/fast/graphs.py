@@ -100,6 +100,15 @@ class Graphs:
         self._graph_cache: dict[Cells, tuple[dict[Node, Vertex], Links]] = {}
         self._dgoal_cache: dict[tuple[Cells, Node], dict[Node, int]] = {}
 
+    def keep_only(self, blocked: frozenset[Vertex]) -> None:
+        """Forget the graphs and distances computed with other blocked vertices than ``blocked``
+        (those of earlier stages: other obstacles, other pinned agents), so that a long run's
+        caches hold what its present stage may ask for."""
+        for cells in [cells for cells in self._graph_cache if cells[1] != blocked]:
+            del self._graph_cache[cells]
+        for key in [key for key in self._dgoal_cache if key[0][1] != blocked]:
+            del self._dgoal_cache[key]
+
     def vid(self, v: Vertex) -> int:
         return vertex_id(self.grid, v)
 

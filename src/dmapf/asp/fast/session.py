@@ -95,6 +95,7 @@ class FastSession:
         started = time.perf_counter()
         self.anytime = None  # until the stage's own (_solve_stage)
         k = change.time
+        self.graphs.keep_only(change.blocked)  # not the graphs of earlier stages' pinned agents
         agents: list[StageAgent] = []
         places: list[Place] = []  # what each agent's graph is built from
         joining = {j.id for j in change.join}
