@@ -300,7 +300,7 @@ def test_min_under_other_settings_keeps_the_objective_and_never_changes_more(set
 def test_a_kept_plan_that_changes_nothing_is_the_proven_minimum_without_an_attempt() -> None:
     """Old agents along the top row, a new one joining along the bottom row: the kept plan (every
     old agent on its old plan, the new one around them) changes nothing, so no changes attempt
-    is solved (the stage makes the solve calls of `any`), and it is proven."""
+    is solved, and it is proven."""
     from dataclasses import replace
 
     grid = Grid(5, 3)
@@ -312,7 +312,9 @@ def test_a_kept_plan_that_changes_nothing_is_the_proven_minimum_without_an_attem
     a, b = loose[1].stages[1], tight[1].stages[1]
     assert _key(*tight) == (0, 0, 0)
     assert b.changes_optimal is True and b.makespan == a.makespan
-    assert b.solve_calls == a.solve_calls
+    # `any` takes the quick plan at the bound as it is; `min` solves the search's window once,
+    # on which the kept plan is proven, and no changes attempt after it
+    assert a.solve_calls == 0 and b.solve_calls == 1
 
 
 def test_crossing_names_the_old_agents_in_the_way() -> None:

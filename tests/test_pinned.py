@@ -57,8 +57,10 @@ def test_the_others_go_around_a_pinned_agent(encoding: str, caplog: pytest.LogCa
     assert join.makespan == 7 and join.optimal and join.lower_bound == 7
     assert result.plan[2].path[-1] == (4, 0) and (2, 0) not in result.plan[2].path
     if encoding == "fast":  # the bound was 7 from the start: no horizon below it was tried
-        tried = [r.getMessage() for r in caplog.records if "stage 1, attempt" in r.getMessage()]
-        assert tried and all("at horizon 7" in m for m in tried), tried
+        messages = [r.getMessage() for r in caplog.records]
+        tried = [m for m in messages if "stage 1, attempt" in m]
+        assert all("at horizon 7" in m for m in tried), tried
+        assert tried or "stage 1: the quick plan reaches the bound 7, no window grounded" in messages
 
 
 def test_a_goal_walled_in_by_a_pinned_agent_is_unreachable_at_once() -> None:

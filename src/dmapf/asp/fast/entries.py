@@ -24,7 +24,7 @@ from dmapf.asp.fast import attempts as policy
 from dmapf.asp.fast.graphs import Stage, StageAgent, vertex_id, within
 from dmapf.asp.fast.models import hint_positions, merge
 from dmapf.asp.fast.program import renamed
-from dmapf.model import AgentId, Grid, Plan, Settings, Vertex
+from dmapf.model import AgentId, AtGoal, Grid, Plan, Settings, Vertex
 
 # The clingo attempt is made only when its grounding would take at most this many seconds (by
 # the calibration of asp/limits.py): a preference is not worth a long grounding.
@@ -118,4 +118,4 @@ def keep_entries_free(
     hint = policy.prioritized_hint(grid, settings, k, agents, makespan, makespan, first, last_plan, limits)
     if hint is None or hint.horizon > makespan:
         return None
-    return merge(prefix, hint_positions(kept, hint), k)
+    return merge(prefix, hint_positions(kept, hint, settings.at_goal is AtGoal.STAY), k)

@@ -47,9 +47,17 @@ def node_positions(stage: Stage, paths: dict[AgentId, list[Node]]) -> Positions:
     }
 
 
-def hint_positions(stage: Stage, hint: Hint) -> Positions:
-    """The prioritized plan of ``hint`` as positions: each agent's path from the stage's time on."""
-    return node_positions(stage, hint.paths)
+def hint_positions(stage: Stage, hint: Hint, stay: bool) -> Positions:
+    """The prioritized plan of ``hint`` as positions: each agent's path from the stage's time on,
+    with ``stay`` up to the hint's horizon (an agent waits on its last vertex), as a model of
+    that horizon has them."""
+    out = node_positions(stage, hint.paths)
+    if stay:
+        for pos in out.values():
+            last = max(pos)
+            if pos[last] is not None:
+                pos.update(dict.fromkeys(range(last + 1, hint.horizon + 1), pos[last]))
+    return out
 
 
 def merge(prefix: Plan, positions: Positions, k: int) -> Plan:

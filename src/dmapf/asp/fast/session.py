@@ -258,9 +258,14 @@ class FastSession:
         anytime.bound(lb)
         plans: dict[int, Plan] = {}
         if hint is not None:  # a valid plan already, kept in case a limit comes before a better one
-            plans[hint.horizon] = merge(prefix, hint_positions(stage, hint), k)
+            stay = self.settings.at_goal is AtGoal.STAY
+            plans[hint.horizon] = merge(prefix, hint_positions(stage, hint, stay), k)
             anytime.offer(plans[hint.horizon], hint.horizon)
-        proven, limit_reason = self._search(stage, prefix, lb, cap, hint, plans, deadline, stats)
+        if self._at_the_bound(hint, lb):
+            proven, limit_reason = lb - 1, ""
+            log.debug("stage %d: the quick plan reaches the bound %d, no window grounded", s, lb)
+        else:
+            proven, limit_reason = self._search(stage, prefix, lb, cap, hint, plans, deadline, stats)
         stats.total_s = time.perf_counter() - started
         lower = proven + 1  # every horizon below has no plan
         if not plans:
@@ -344,6 +349,15 @@ class FastSession:
             lower_bound=lower,
             changes_optimal=changes_optimal,
         )
+
+    def _at_the_bound(self, hint: Hint | None, lb: int) -> bool:
+        """Whether the quick plan of a D-MAPF stage is its answer as it is: it reaches the lower
+        bound, so the bound proves it optimal (and it is valid: the tests validate every plan),
+        and no window need be grounded for it. Not with --changes min, whose optimisation starts
+        from the search's window; nor at stage 0 (see docs/benchmarks.md)."""
+        stage = self._stage
+        assert stage is not None
+        return hint is not None and hint.horizon <= lb and self._before is None and stage.index > 0
 
     def _search(
         self,
