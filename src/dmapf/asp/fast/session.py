@@ -144,13 +144,16 @@ class FastSession:
             pins = found
             held = blocked | frozenset(pins)
             agents = [
-                sa if pinned(sa) is not None else self.graphs.stage_agent(a, pos, held, tunnel, path, home)
+                self.graphs.stage_agent(a, pos, held, tunnel, path, home)
+                if pinned(sa) is None and any(v in pins for v in sa.graph.vertex.values())
+                else sa  # a pinned agent, or one whose graph has no pinned vertex: as it is
                 for sa, (a, pos, tunnel, path, home) in zip(agents, places, strict=True)
             ]
-        if pins:
-            log.debug("%d agents cannot leave their goals: out of the others' graphs", len(pins))
+        if not pins:
+            return agents
+        log.debug("%d agents cannot leave their goals: out of the others' graphs", len(pins))
         for sa, (_, pos, *_) in zip(agents, places, strict=True):
-            if pins and sa.dgoal.get(sa.graph.begin) is None:
+            if sa.dgoal.get(sa.graph.begin) is None:
                 sa.graph.restriction += walled_in(self.grid, sa, pos, pins)
         return agents
 
@@ -261,7 +264,7 @@ class FastSession:
             stay = self.settings.at_goal is AtGoal.STAY
             plans[hint.horizon] = merge(prefix, hint_positions(stage, hint, stay), k)
             anytime.offer(plans[hint.horizon], hint.horizon)
-        if self._at_the_bound(hint, lb):
+        if self._at_the_bound(stage, hint, lb):
             proven, limit_reason = lb - 1, ""
             log.debug("stage %d: the quick plan reaches the bound %d, no window grounded", s, lb)
         else:
@@ -350,13 +353,11 @@ class FastSession:
             changes_optimal=changes_optimal,
         )
 
-    def _at_the_bound(self, hint: Hint | None, lb: int) -> bool:
+    def _at_the_bound(self, stage: Stage, hint: Hint | None, lb: int) -> bool:
         """Whether the quick plan of a D-MAPF stage is its answer as it is: it reaches the lower
         bound, so the bound proves it optimal (and it is valid: the tests validate every plan),
         and no window need be grounded for it. Not with --changes min, whose optimisation starts
         from the search's window; nor at stage 0 (see docs/benchmarks.md)."""
-        stage = self._stage
-        assert stage is not None
         return hint is not None and hint.horizon <= lb and self._before is None and stage.index > 0
 
     def _search(
